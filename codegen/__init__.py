@@ -1,0 +1,27 @@
+"""Code generation: the helicopter's equations of motion, derived with sympy and printed as C."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+GENERATED_DIR = Path(__file__).resolve().parent.parent / "fmu_src" / "helicopter"
+
+
+def generated_files() -> dict[str, str]:
+    """Name -> text of every generated C file, derived afresh (takes a few seconds)."""
+    from codegen.c_emit import generate
+    from codegen.lagrangian import derive
+
+    return generate(derive())
+
+
+def write_generated(directory: Path = GENERATED_DIR) -> list[Path]:
+    """Regenerate the C files in directory; return those whose bytes changed."""
+    changed = []
+    for name, text in generated_files().items():
+        path = directory / name
+        data = text.encode("utf-8")
+        if not path.is_file() or path.read_bytes() != data:
+            path.write_bytes(data)
+            changed.append(path)
+    return changed

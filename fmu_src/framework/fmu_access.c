@@ -1,0 +1,257 @@
+/* fmi2Get/Set{Real,Integer,Boolean,String}: value references checked against the generated
+   variable table, values checked against each variable's rules. */
+#include <math.h>
+#include <string.h>
+
+#include "fmu_internal.h"
+
+static const char *const type_names[] = {"Real", "Integer", "Boolean"};
+
+static const FmuVariable *lookup(FmuInstance *inst, fmi2ValueReference vr, FmuType type,
+                                 const char *function)
+{
+    const FmuVariable *var;
+    if (vr == 0 || vr > MODEL_N_VARIABLES) {
+        fmu_error(inst, "%s: value reference %u is not a variable of %s (valid: 1..%d)",
+                  function, (unsigned)vr, MODEL_IDENTIFIER_STRING, MODEL_N_VARIABLES);
+        return NULL;
+    }
+    var = &fmu_variable_table[vr];
+    if (var->type != type) {
+        fmu_error(inst, "%s: value reference %u is %s, a %s variable", function, (unsigned)vr,
+                  var->name, type_names[var->type]);
+        return NULL;
+    }
+    return var;
+}
+
+static void *value_address(FmuInstance *inst, const FmuVariable *var)
+{
+    return (char *)&inst->s.data.v + var->offset;
+}
+
+static int arrays_ok(FmuInstance *inst, const char *function, size_t nvr, const void *vr,
+                     const void *value)
+{
+    if (nvr > 0 && (vr == NULL || value == NULL)) {
+        fmu_error(inst, "%s: %s is NULL but nvr = %lu", function,
+                  vr == NULL ? "vr[]" : "value[]", (unsigned long)nvr);
+        return 0;
+    }
+    if (nvr > 16u * (MODEL_N_VARIABLES + 1u)) {
+        fmu_error(inst, "%s: nvr = %lu is implausibly large for %d variables", function,
+                  (unsigned long)nvr, MODEL_N_VARIABLES);
+        return 0;
+    }
+    return 1;
+}
+
+/* May `var` be set in the instance's current state? (FMI 2.0, section 4.2.4) */
+static int settable(FmuInstance *inst, const FmuVariable *var, const char *function)
+{
+    int ok;
+    switch (inst->s.state) {
+    case FMU_STATE_INSTANTIATED:
+    case FMU_STATE_INITIALIZATION:
+        ok = var->initial == FMU_INITIAL_EXACT || var->causality == FMU_INPUT;
+        break;
+    case FMU_STATE_STEP_COMPLETE:
+        ok = var->causality == FMU_INPUT ||
+             (var->causality == FMU_PARAMETER && var->variability == FMU_TUNABLE);
+        break;
+    default:
+        ok = 0;
+        break;
+    }
+    if (!ok) {
+        const char *why = var->causality == FMU_CALCULATED_PARAMETER ||
+                                  var->initial == FMU_INITIAL_CALCULATED
+                              ? "it is calculated by the FMU"
+                              : "it is not tunable; set it before fmi2ExitInitializationMode";
+        fmu_error(inst, "%s: %s cannot be set in state '%s': %s", function, var->name,
+                  fmu_state_name(inst->s.state), why);
+    }
+    return ok;
+}
+
+static int real_allowed(FmuInstance *inst, const FmuVariable *var, double value)
+{
+    const char *rule = NULL;
+    if (!isfinite(value)) {
+        rule = "a finite number";
+    } else if (var->check == FMU_CHECK_POSITIVE && !(value > 0.0)) {
+        rule = "> 0";
+    } else if (var->check == FMU_CHECK_NONNEGATIVE && !(value >= 0.0)) {
+        rule = ">= 0";
+    } else if ((var->has_min && value < var->min) || (var->has_max && value > var->max)) {
+        fmu_error(inst, "fmi2SetReal: %s = %.17g is outside its range [%g, %g]", var->name, value,
+                  var->has_min ? var->min : -HUGE_VAL, var->has_max ? var->max : HUGE_VAL);
+        return 0;
+    }
+    if (rule != NULL) {
+        fmu_error(inst, "fmi2SetReal: %s = %.17g is not allowed: it must be %s", var->name, value,
+                  rule);
+        return 0;
+    }
+    return 1;
+}
+
+static fmi2Status after_set(FmuInstance *inst, int parameters_changed)
+{
+    inst->dirty = 1;
+    if (parameters_changed && inst->s.state == FMU_STATE_STEP_COMPLETE) {
+        return fmu_leave(inst, model_validate(inst, &inst->s.data));
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[])
+{
+    size_t i;
+    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetReal");
+    if (inst == NULL || !arrays_ok(inst, "fmi2GetReal", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    fmu_update_calculated(inst);
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_REAL, "fmi2GetReal");
+        if (var == NULL) {
+            return fmi2Error;
+        }
+        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Real));
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[])
+{
+    size_t i;
+    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetInteger");
+    if (inst == NULL || !arrays_ok(inst, "fmi2GetInteger", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    fmu_update_calculated(inst);
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_INTEGER, "fmi2GetInteger");
+        if (var == NULL) {
+            return fmi2Error;
+        }
+        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Integer));
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Boolean value[])
+{
+    size_t i;
+    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetBoolean");
+    if (inst == NULL || !arrays_ok(inst, "fmi2GetBoolean", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    fmu_update_calculated(inst);
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_BOOLEAN, "fmi2GetBoolean");
+        if (var == NULL) {
+            return fmi2Error;
+        }
+        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Boolean));
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         fmi2String value[])
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetString");
+    if (inst == NULL || !arrays_ok(inst, "fmi2GetString", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return fmu_error(inst, "fmi2GetString: %s has no String variables (value reference %u)",
+                         MODEL_IDENTIFIER_STRING, (unsigned)vr[0]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[])
+{
+    size_t i;
+    int parameters = 0;
+    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetReal");
+    if (inst == NULL || !arrays_ok(inst, "fmi2SetReal", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_REAL, "fmi2SetReal");
+        if (var == NULL || !settable(inst, var, "fmi2SetReal") ||
+            !real_allowed(inst, var, value[i])) {
+            return fmi2Error;
+        }
+        memcpy(value_address(inst, var), &value[i], sizeof(fmi2Real));
+        parameters |= var->causality == FMU_PARAMETER;
+    }
+    return after_set(inst, parameters);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[])
+{
+    size_t i;
+    int parameters = 0;
+    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetInteger");
+    if (inst == NULL || !arrays_ok(inst, "fmi2SetInteger", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_INTEGER, "fmi2SetInteger");
+        if (var == NULL || !settable(inst, var, "fmi2SetInteger")) {
+            return fmi2Error;
+        }
+        if ((var->has_min && value[i] < var->min) || (var->has_max && value[i] > var->max)) {
+            return fmu_error(inst, "fmi2SetInteger: %s = %d is outside its range [%g, %g]",
+                             var->name, (int)value[i], var->min, var->max);
+        }
+        memcpy(value_address(inst, var), &value[i], sizeof(fmi2Integer));
+        parameters |= var->causality == FMU_PARAMETER;
+    }
+    return after_set(inst, parameters);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Boolean value[])
+{
+    size_t i;
+    int parameters = 0;
+    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetBoolean");
+    if (inst == NULL || !arrays_ok(inst, "fmi2SetBoolean", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nvr; i++) {
+        const FmuVariable *var = lookup(inst, vr[i], FMU_BOOLEAN, "fmi2SetBoolean");
+        fmi2Boolean normalised = value[i] ? fmi2True : fmi2False;
+        if (var == NULL || !settable(inst, var, "fmi2SetBoolean")) {
+            return fmi2Error;
+        }
+        memcpy(value_address(inst, var), &normalised, sizeof(fmi2Boolean));
+        parameters |= var->causality == FMU_PARAMETER;
+    }
+    return after_set(inst, parameters);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         const fmi2String value[])
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetString");
+    if (inst == NULL || !arrays_ok(inst, "fmi2SetString", nvr, vr, value)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return fmu_error(inst, "fmi2SetString: %s has no String variables (value reference %u)",
+                         MODEL_IDENTIFIER_STRING, (unsigned)vr[0]);
+    }
+    return fmi2OK;
+}

@@ -1,0 +1,101 @@
+/*
+ * The FMI 2.0 co-simulation framework shared by every FMU of the project.
+ *
+ * The framework owns the fmi2 entry points, the table of allowed calls per state, instance
+ * memory (through the importer's callbacks), logging, variable access by value reference,
+ * and FMU-state get/set/serialise. A model provides `model.h` (its ModelData struct, which
+ * starts with the generated ModelVariables) and the hooks declared at the end of this file.
+ */
+#ifndef FMU_FRAMEWORK_H
+#define FMU_FRAMEWORK_H
+
+#include <stddef.h>
+
+#include "fmi2Functions.h"
+#include "fmu_variables.h"
+#include "model.h"
+
+/* The states of the FMI 2.0 co-simulation state machine (one bit each, for call masks). */
+typedef enum {
+    FMU_STATE_INSTANTIATED = 1 << 0,
+    FMU_STATE_INITIALIZATION = 1 << 1,
+    FMU_STATE_STEP_COMPLETE = 1 << 2,
+    FMU_STATE_STEP_FAILED = 1 << 3,
+    FMU_STATE_TERMINATED = 1 << 4,
+    FMU_STATE_ERROR = 1 << 5
+} FmuState;
+
+/* Log categories; bit i is category i of the model description's <LogCategories>. */
+enum {
+    FMU_LOG_EVENTS = 1 << 0,
+    FMU_LOG_WARNING = 1 << 1,
+    FMU_LOG_DISCARD = 1 << 2,
+    FMU_LOG_ERROR = 1 << 3,
+    FMU_LOG_FATAL = 1 << 4,
+    FMU_LOG_ALL_CATEGORIES = (1 << 5) - 1
+};
+
+#define FMU_NAME_LENGTH 128
+#define FMU_MESSAGE_LENGTH 1024
+
+/* Everything fmi2GetFMUstate saves: the state-machine position, time and model data. */
+typedef struct {
+    FmuState state;
+    double time;
+    double start_time;
+    double stop_time;
+    int stop_time_defined;
+    double tolerance;
+    ModelData data;
+} FmuSnapshot;
+
+typedef struct FmuInstance {
+    unsigned long magic;
+    fmi2CallbackLogger logger;
+    fmi2CallbackAllocateMemory allocate;
+    fmi2CallbackFreeMemory release;
+    fmi2ComponentEnvironment environment;
+    char name[FMU_NAME_LENGTH];
+    int logging_on;
+    unsigned log_categories;
+    int dirty; /* values were set since calculated values were last updated */
+    FmuSnapshot s;
+    ModelData backup; /* model data before the current step, restored when it fails */
+    char message[FMU_MESSAGE_LENGTH];
+    char escaped[2 * FMU_MESSAGE_LENGTH];
+} FmuInstance;
+
+/* ---- services for models ------------------------------------------------------------- */
+
+/* Log a message. Errors, discards and fatal messages always reach the logger; warnings and
+   events only when logging is on and their category is enabled. */
+void fmu_log(FmuInstance *inst, fmi2Status status, unsigned category, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+/* Communication points and sample instants are compared with this tolerance. */
+double fmu_time_epsilon(double t);
+
+/* ---- hooks every model implements -------------------------------------------------------- */
+
+/* After the variables were set to their start values (instantiate, reset): set internals. */
+void model_initialize_data(FmuInstance *inst, ModelData *d);
+
+/* Checks that involve several variables; log and return fmi2Error when they fail. Called on
+   fmi2ExitInitializationMode and after values are set in step mode. */
+fmi2Status model_validate(FmuInstance *inst, const ModelData *d);
+
+/* Compute calculated parameters and outputs from the current values (no side effects on
+   the state). Called before values are read whenever values were set. */
+void model_calculate(FmuInstance *inst, ModelData *d);
+
+/* fmi2ExitInitializationMode: the inputs and parameters are final for time t. */
+fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t);
+
+/* Advance from t to t + h with the inputs held. On a status worse than fmi2Warning the
+   framework restores the data from before the step. */
+fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h);
+
+#endif

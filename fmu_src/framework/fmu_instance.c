@@ -1,0 +1,248 @@
+/* Instance life cycle: instantiate, set up, initialise, terminate, reset, free. */
+#include <math.h>
+#include <stdarg.h>
+#include <string.h>
+
+#include "fmu_internal.h"
+
+const char *fmu_state_name(FmuState state)
+{
+    switch (state) {
+    case FMU_STATE_INSTANTIATED:
+        return "instantiated";
+    case FMU_STATE_INITIALIZATION:
+        return "initialization mode";
+    case FMU_STATE_STEP_COMPLETE:
+        return "step mode";
+    case FMU_STATE_STEP_FAILED:
+        return "step failed";
+    case FMU_STATE_TERMINATED:
+        return "terminated";
+    case FMU_STATE_ERROR:
+        return "error";
+    }
+    return "unknown";
+}
+
+FmuInstance *fmu_enter(fmi2Component c, unsigned allowed_states, const char *function)
+{
+    FmuInstance *inst = (FmuInstance *)c;
+    if (inst == NULL || inst->magic != FMU_INSTANCE_MAGIC) {
+        return NULL;
+    }
+    if ((inst->s.state & allowed_states) == 0) {
+        fmu_error(inst, "%s: illegal call in state '%s'", function, fmu_state_name(inst->s.state));
+        return NULL;
+    }
+    return inst;
+}
+
+fmi2Status fmu_leave(FmuInstance *inst, fmi2Status status)
+{
+    if (inst != NULL && status >= fmi2Error) {
+        inst->s.state = FMU_STATE_ERROR;
+    }
+    return status;
+}
+
+fmi2Status fmu_error(FmuInstance *inst, const char *fmt, ...)
+{
+    va_list args;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    va_start(args, fmt);
+    fmu_vlog(inst, fmi2Error, FMU_LOG_ERROR, fmt, args);
+    va_end(args);
+    inst->s.state = FMU_STATE_ERROR;
+    return fmi2Error;
+}
+
+void fmu_update_calculated(FmuInstance *inst)
+{
+    if (inst->dirty) {
+        model_calculate(inst, &inst->s.data);
+        inst->dirty = 0;
+    }
+}
+
+static void set_start_values(FmuInstance *inst)
+{
+    memset(&inst->s.data, 0, sizeof(inst->s.data));
+    fmu_variables_set_start(&inst->s.data.v);
+    model_initialize_data(inst, &inst->s.data);
+    inst->s.state = FMU_STATE_INSTANTIATED;
+    inst->s.time = 0.0;
+    inst->s.start_time = 0.0;
+    inst->s.stop_time = 0.0;
+    inst->s.stop_time_defined = 0;
+    inst->s.tolerance = MODEL_DEFAULT_TOLERANCE;
+    inst->dirty = 1;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                              fmi2Boolean loggingOn)
+{
+    FmuInstance *inst;
+    const char *name = instanceName != NULL ? instanceName : "";
+    const char *problem = NULL;
+    size_t i;
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (functions == NULL || functions->allocateMemory == NULL || functions->freeMemory == NULL) {
+        if (functions != NULL && functions->logger != NULL) {
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: allocateMemory and freeMemory are required");
+        }
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        problem = "fmi2Instantiate: this FMU supports co-simulation only";
+    } else if (fmuGUID == NULL || strcmp(fmuGUID, MODEL_GUID) != 0) {
+        problem = "fmi2Instantiate: the GUID does not match this FMU's modelDescription.xml "
+                  MODEL_GUID;
+    }
+    if (problem != NULL) {
+        if (functions->logger != NULL) {
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              problem);
+        }
+        return NULL;
+    }
+    inst = (FmuInstance *)functions->allocateMemory(1, sizeof(FmuInstance));
+    if (inst == NULL) {
+        if (functions->logger != NULL) {
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: out of memory");
+        }
+        return NULL;
+    }
+    memset(inst, 0, sizeof(*inst));
+    inst->magic = FMU_INSTANCE_MAGIC;
+    inst->logger = functions->logger;
+    inst->allocate = functions->allocateMemory;
+    inst->release = functions->freeMemory;
+    inst->environment = functions->componentEnvironment;
+    for (i = 0; name[i] != '\0' && i + 1 < sizeof(inst->name); i++) {
+        inst->name[i] = name[i];
+    }
+    inst->logging_on = loggingOn ? 1 : 0;
+    inst->log_categories =
+        loggingOn ? (unsigned)FMU_LOG_ALL_CATEGORIES : (unsigned)(FMU_LOG_ERROR | FMU_LOG_FATAL);
+    set_start_values(inst);
+    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2Instantiate: %s instance \"%s\"",
+            MODEL_IDENTIFIER_STRING, inst->name);
+    return inst;
+}
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    FmuInstance *inst = (FmuInstance *)c;
+    fmi2CallbackFreeMemory release;
+    if (inst == NULL || inst->magic != FMU_INSTANCE_MAGIC) {
+        return;
+    }
+    release = inst->release;
+    inst->magic = 0;
+    release(inst);
+}
+
+const char *fmi2GetTypesPlatform(void)
+{
+    return fmi2TypesPlatform;
+}
+
+const char *fmi2GetVersion(void)
+{
+    return fmi2Version;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_SetupExperiment, "fmi2SetupExperiment");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (!isfinite(startTime)) {
+        return fmu_error(inst, "fmi2SetupExperiment: startTime = %g is not finite", startTime);
+    }
+    if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)) {
+        return fmu_error(inst, "fmi2SetupExperiment: stopTime = %g must be finite and >= "
+                               "startTime = %g", stopTime, startTime);
+    }
+    if (toleranceDefined) {
+        if (!(isfinite(tolerance) && tolerance > 0.0 && tolerance < 1.0)) {
+            return fmu_error(inst, "fmi2SetupExperiment: tolerance = %g must lie in (0, 1)",
+                             tolerance);
+        }
+        inst->s.tolerance = tolerance < 1e-13 ? 1e-13 : tolerance;
+        if (tolerance < 1e-13) {
+            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS,
+                    "fmi2SetupExperiment: tolerance %g raised to 1e-13, the tightest the "
+                    "integrator can meet in double precision", tolerance);
+        }
+    }
+    inst->s.start_time = startTime;
+    inst->s.time = startTime;
+    inst->s.stop_time_defined = stopTimeDefined ? 1 : 0;
+    inst->s.stop_time = stopTimeDefined ? stopTime : 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_EnterInitializationMode, "fmi2EnterInitializationMode");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    inst->s.state = FMU_STATE_INITIALIZATION;
+    inst->dirty = 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c)
+{
+    fmi2Status status;
+    FmuInstance *inst = fmu_enter(c, MASK_ExitInitializationMode, "fmi2ExitInitializationMode");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    status = model_validate(inst, &inst->s.data);
+    if (status > fmi2Warning) {
+        return fmu_leave(inst, status);
+    }
+    fmu_update_calculated(inst);
+    status = model_exit_initialization(inst, &inst->s.data, inst->s.time);
+    if (status > fmi2Warning) {
+        return fmu_leave(inst, status);
+    }
+    inst->dirty = 1;
+    inst->s.state = FMU_STATE_STEP_COMPLETE;
+    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2ExitInitializationMode: step mode at t = %.17g",
+            inst->s.time);
+    return status;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Terminate, "fmi2Terminate");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    inst->s.state = FMU_STATE_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Reset, "fmi2Reset");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    set_start_values(inst);
+    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2Reset: start values restored");
+    return fmi2OK;
+}

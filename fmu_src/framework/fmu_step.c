@@ -1,0 +1,168 @@
+/* Co-simulation stepping and status queries; unsupported features answer with an error. */
+#include <math.h>
+
+#include "fmu_internal.h"
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    fmi2Status status;
+    double t = currentCommunicationPoint;
+    double h = communicationStepSize;
+    FmuInstance *inst = fmu_enter(c, MASK_DoStep, "fmi2DoStep");
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (!isfinite(t) || !isfinite(h) || !(h > 0.0)) {
+        return fmu_error(inst, "fmi2DoStep: communication point %g and step size %g must be "
+                               "finite and the step size > 0", t, h);
+    }
+    if (fabs(t - inst->s.time) > fmu_time_epsilon(inst->s.time)) {
+        return fmu_error(inst, "fmi2DoStep: communication point %.17g does not match the FMU's "
+                               "time %.17g", t, inst->s.time);
+    }
+    if (inst->s.stop_time_defined && t + h > inst->s.stop_time + fmu_time_epsilon(t)) {
+        return fmu_error(inst, "fmi2DoStep: the step to %.17g goes beyond the stop time %.17g",
+                         t + h, inst->s.stop_time);
+    }
+    fmu_update_calculated(inst);
+    inst->backup = inst->s.data;
+    status = model_do_step(inst, &inst->s.data, t, h);
+    if (status > fmi2Warning) {
+        inst->s.data = inst->backup;
+        if (status == fmi2Discard) {
+            inst->s.state = FMU_STATE_STEP_FAILED;
+            return fmi2Discard;
+        }
+        return fmu_leave(inst, status);
+    }
+    inst->s.time = t + h;
+    inst->dirty = 1;
+    return status;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c)
+{
+    FmuInstance *inst = (FmuInstance *)c;
+    if (inst == NULL || inst->magic != FMU_INSTANCE_MAGIC) {
+        return fmi2Error;
+    }
+    return fmu_error(inst, "fmi2CancelStep: steps run synchronously, there is none to cancel");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[])
+{
+    FmuInstance *inst =
+        fmu_enter(c, MASK_SetRealInputDerivatives, "fmi2SetRealInputDerivatives");
+    (void)vr;
+    (void)order;
+    (void)value;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (nvr == 0) {
+        return fmi2OK;
+    }
+    return fmu_error(inst, "fmi2SetRealInputDerivatives: not supported "
+                           "(canInterpolateInputs=\"false\"; inputs are held over a step)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[], fmi2Real value[])
+{
+    FmuInstance *inst =
+        fmu_enter(c, MASK_GetRealOutputDerivatives, "fmi2GetRealOutputDerivatives");
+    (void)vr;
+    (void)order;
+    (void)value;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (nvr == 0) {
+        return fmi2OK;
+    }
+    return fmu_error(inst, "fmi2GetRealOutputDerivatives: not supported "
+                           "(maxOutputDerivativeOrder=\"0\")");
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown_ref[],
+                                        size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[])
+{
+    FmuInstance *inst =
+        fmu_enter(c, MASK_DirectionalDerivative, "fmi2GetDirectionalDerivative");
+    (void)vUnknown_ref;
+    (void)nUnknown;
+    (void)vKnown_ref;
+    (void)nKnown;
+    (void)dvKnown;
+    (void)dvUnknown;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    return fmu_error(inst, "fmi2GetDirectionalDerivative: not supported "
+                           "(providesDirectionalDerivative=\"false\")");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetStatus");
+    if (inst == NULL || value == NULL) {
+        return fmu_error(inst, "fmi2GetStatus: value is NULL");
+    }
+    if (s == fmi2DoStepStatus) {
+        *value = inst->s.state == FMU_STATE_STEP_FAILED ? fmi2Discard : fmi2OK;
+        return fmi2OK;
+    }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetRealStatus");
+    if (inst == NULL || value == NULL) {
+        return fmu_error(inst, "fmi2GetRealStatus: value is NULL");
+    }
+    if (s == fmi2LastSuccessfulTime) {
+        *value = inst->s.time;
+        return fmi2OK;
+    }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetIntegerStatus");
+    (void)s;
+    if (inst == NULL || value == NULL) {
+        return fmu_error(inst, "fmi2GetIntegerStatus: value is NULL");
+    }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetBooleanStatus");
+    if (inst == NULL || value == NULL) {
+        return fmu_error(inst, "fmi2GetBooleanStatus: value is NULL");
+    }
+    if (s == fmi2Terminated) {
+        *value = fmi2False;
+        return fmi2OK;
+    }
+    return fmi2Discard;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetStringStatus");
+    (void)s;
+    if (inst == NULL || value == NULL) {
+        return fmu_error(inst, "fmi2GetStringStatus: value is NULL");
+    }
+    return fmi2Discard;
+}

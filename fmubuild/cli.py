@@ -1,0 +1,56 @@
+"""Command line of build_fmu.py."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from fmubuild.compiler import BuildError
+from fmubuild.interface import InterfaceError
+from fmubuild.pipeline import ROOT, available_models, build_fmu
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="build_fmu.py",
+        description="Generate, compile and pack the project's FMI 2.0 co-simulation FMUs.")
+    parser.add_argument("names", nargs="*", metavar="NAME",
+                        help=f"FMUs to build (default: all of {', '.join(available_models())})")
+    parser.add_argument("--out", type=Path, default=ROOT / "build",
+                        help="folder for the .fmu files (default: build/)")
+    parser.add_argument("--check-generated", action="store_true",
+                        help="only check that the generated C under fmu_src/ is up to date "
+                             "(exit 1 when stale); build nothing")
+    return parser
+
+
+def main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    import codegen
+
+    try:
+        if args.check_generated:
+            stale = [name for name, text in codegen.generated_files().items()
+                     if not (codegen.GENERATED_DIR / name).is_file()
+                     or (codegen.GENERATED_DIR / name).read_text(encoding="utf-8") != text]
+            for name in stale:
+                print(f"stale: fmu_src/helicopter/{name} (run python build_fmu.py)")
+            return 1 if stale else 0
+        names = args.names or available_models()
+        unknown = sorted(set(names) - set(available_models()))
+        if unknown:
+            print(f"build_fmu.py: unknown FMU(s) {', '.join(unknown)}; known: "
+                  f"{', '.join(available_models())}", file=sys.stderr)
+            return 2
+        for path in codegen.write_generated():
+            print(f"regenerated {path.relative_to(ROOT)}")
+        for name in names:
+            result = build_fmu(name, args.out.resolve())
+            print(f"built {result.fmu} ({', '.join(result.platforms)} + sources)")
+            for line in result.skipped:
+                print(f"  not built for {line}")
+    except (BuildError, InterfaceError) as exc:
+        print(f"build_fmu.py: {exc}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,107 @@
+"""The build of one FMU: interface -> generated C -> compile per platform -> pack."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmubuild.compiler import (
+    LINUX64,
+    WIN64,
+    BuildError,
+    Target,
+    compile_library,
+    find_compiler,
+    fmi_headers,
+)
+from fmubuild.interface import (
+    ModelInterface,
+    c_header,
+    c_source,
+    load_interface,
+    model_description_xml,
+)
+from fmubuild.package import pack
+
+ROOT = Path(__file__).resolve().parent.parent
+INTERFACE_DIR = ROOT / "modelDescription"
+SOURCE_DIR = ROOT / "fmu_src"
+FRAMEWORK = "framework"
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    fmu: Path
+    platforms: tuple[str, ...]
+    skipped: tuple[str, ...]   # one line per platform that was not built, with the reason
+
+
+def available_models() -> list[str]:
+    return sorted(p.stem for p in INTERFACE_DIR.glob("*.toml"))
+
+
+def _snake(name: str) -> str:
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+
+
+def _components(iface: ModelInterface) -> list[Path]:
+    """Source folders of the FMU: the framework, shared components, the model's own folder."""
+    build = tomllib.loads(iface.source.read_text(encoding="utf-8")).get("build", {})
+    folders = [FRAMEWORK, *build.get("uses", []), build.get("directory", _snake(iface.name))]
+    paths = [SOURCE_DIR / f for f in folders]
+    for path in paths:
+        if not path.is_dir():
+            raise BuildError(f"{iface.source}: [build] names {path.name!r}, but {path} is missing")
+    return paths
+
+
+def stage_sources(iface: ModelInterface, sources: Path) -> list[str]:
+    """Copy the FMU's C sources flat into sources/ with the generated variable files;
+    return the names of the .c files (the modelDescription's <SourceFiles>)."""
+    sources.mkdir(parents=True, exist_ok=True)
+    seen: dict[str, Path] = {}
+    for folder in _components(iface):
+        for path in sorted(folder.glob("*.[ch]")):
+            if path.name in seen:
+                raise BuildError(f"{path} and {seen[path.name]} have the same name; the source "
+                                 f"FMU keeps its files in one folder, so rename one")
+            seen[path.name] = path
+            shutil.copyfile(path, sources / path.name)
+    (sources / "fmu_variables.h").write_text(c_header(iface), encoding="utf-8")
+    (sources / "fmu_variables.c").write_text(c_source(iface), encoding="utf-8")
+    return sorted(p.name for p in sources.glob("*.c"))
+
+
+def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, WIN64),
+              required: tuple[Target, ...] = (LINUX64,)) -> BuildResult:
+    """Build out_dir/<name>.fmu with a binary for every target whose compiler is present."""
+    iface = load_interface(INTERFACE_DIR / f"{name}.toml")
+    staging = out_dir / ".staging" / name
+    if staging.exists():
+        shutil.rmtree(staging)
+    source_files = stage_sources(iface, staging / "sources")
+    (staging / "modelDescription.xml").write_bytes(model_description_xml(iface, source_files))
+    headers = fmi_headers()
+    built: list[str] = []
+    skipped: list[str] = []
+    for target in targets:
+        compiler = find_compiler(target)
+        if compiler is None:
+            if target in required:
+                raise BuildError(f"no C compiler for {target.platform} found (looked for "
+                                 f"{', '.join(target.compiler_names)} and $CC); install one, "
+                                 f"e.g. apt-get install gcc")
+            skipped.append(f"{target.platform}: {target.compiler_names[0]} not found "
+                           f"(Debian: apt-get install gcc-mingw-w64-x86-64)")
+            continue
+        library = staging / "binaries" / target.platform / f"{name}{target.suffix}"
+        compile_library(compiler, target, [staging / "sources" / f for f in source_files],
+                        [staging / "sources", headers], library)
+        built.append(target.platform)
+    fmu = out_dir / f"{name}.fmu"
+    pack(staging, fmu)
+    shutil.rmtree(staging)
+    return BuildResult(fmu=fmu, platforms=tuple(built), skipped=tuple(skipped))

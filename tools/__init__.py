@@ -1,0 +1,1 @@
+"""Stand-alone helper tools of the helicopter FMU project (reference model, scripts)."""
