@@ -59,16 +59,18 @@ def find_compiler(target: Target) -> list[str] | None:
     return None
 
 
-def compile_library(compiler: list[str], target: Target, sources: list[Path],
+def compile_library(compiler: list[str], target: Target, source_dir: Path, sources: list[str],
                     include_dirs: list[Path], output: Path,
                     extra_flags: tuple[str, ...] = ()) -> None:
-    """Compile sources into one shared library; fail with the compiler's own message."""
+    """Compile the named files of source_dir into one shared library; fail with the
+    compiler's own message. The compiler runs inside source_dir with relative file names,
+    so no build path ends up in the binary and the same sources give the same bytes."""
     cmd = [*compiler, *WARNINGS, "-O2", "-fvisibility=hidden",
            *(["-fPIC"] if target is LINUX64 else []), *extra_flags,
-           *(f"-I{d}" for d in include_dirs), *(str(s) for s in sources),
-           "-o", str(output), *target.link_flags]
+           *(f"-I{d}" for d in include_dirs), *sources,
+           "-o", str(output.resolve()), *target.link_flags]
     output.parent.mkdir(parents=True, exist_ok=True)
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=source_dir)
     if proc.returncode != 0 or proc.stderr.strip():
         raise BuildError(f"compiling {output.name} for {target.platform} failed:\n"
                          f"{' '.join(cmd)}\n{proc.stderr.strip()}")

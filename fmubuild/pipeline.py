@@ -98,8 +98,8 @@ def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, 
                            f"(Debian: apt-get install gcc-mingw-w64-x86-64)")
             continue
         library = staging / "binaries" / target.platform / f"{name}{target.suffix}"
-        compile_library(compiler, target, [staging / "sources" / f for f in source_files],
-                        [staging / "sources", headers], library)
+        compile_library(compiler, target, staging / "sources", source_files,
+                        [Path("."), headers], library)
         built.append(target.platform)
     fmu = out_dir / f"{name}.fmu"
     pack(staging, fmu)

@@ -1,0 +1,24 @@
+"""Shared fixtures: the project's FMUs, built once per test session from the sources."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fmubuild.compiler import LINUX64
+from fmubuild.pipeline import available_models, build_fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Name -> path of every FMU the project defines, freshly built (linux64 + sources)."""
+    out = tmp_path_factory.mktemp("fmus")
+    return {name: build_fmu(name, out, targets=(LINUX64,)).fmu for name in available_models()}
+
+
+@pytest.fixture(scope="session")
+def helicopter_fmu(fmus: dict[str, Path]) -> Path:
+    return fmus["Helicopter"]

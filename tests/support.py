@@ -1,0 +1,112 @@
+"""Helpers for tests that drive an FMU directly through fmpy (no orchestrator)."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable, Sequence
+from ctypes import byref
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
+from fmpy.model_description import ModelDescription
+
+Input = Callable[[float], dict[str, float]]
+
+
+@dataclass
+class LoadedFmu:
+    """An extracted FMU and its model description; instances are made with `slave()`."""
+
+    path: Path
+    unzipdir: str
+    md: ModelDescription
+    vr: dict[str, int] = field(init=False)
+    messages: list[tuple[str, int, str]] = field(default_factory=list)
+    callbacks: fmi2CallbackFunctions = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+
+        def log(_env: object, instance: bytes, status: int, _category: bytes,
+                message: bytes) -> None:
+            self.messages.append((instance.decode(), status, message.decode()))
+
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+
+    def type_of(self, name: str) -> str:
+        return next(v.type for v in self.md.modelVariables if v.name == name)
+
+    def slave(self, name: str = "instance", logging_on: bool = False) -> FMU2Slave:
+        """A new instance whose log messages are collected in self.messages."""
+        fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                        modelIdentifier=self.md.coSimulation.modelIdentifier,
+                        instanceName=name)
+        fmu.instantiate(loggingOn=logging_on, callbacks=self.callbacks)
+        return fmu
+
+    def errors(self) -> list[str]:
+        """Messages logged with status fmi2Error or worse."""
+        return [m for _, status, m in self.messages if status >= 3]
+
+    def close(self) -> None:
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def load(path: Path) -> LoadedFmu:
+    return LoadedFmu(path=path, unzipdir=extract(str(path)), md=read_model_description(str(path)))
+
+
+def set_values(fmu: FMU2Slave, loaded: LoadedFmu, values: dict[str, float | bool | int]) -> None:
+    for name, value in values.items():
+        vr = [loaded.vr[name]]
+        kind = loaded.type_of(name)
+        if kind == "Real":
+            fmu.setReal(vr, [float(value)])
+        elif kind == "Boolean":
+            fmu.setBoolean(vr, [bool(value)])
+        else:
+            fmu.setInteger(vr, [int(value)])
+
+
+def simulate(loaded: LoadedFmu, stop: float, step: float, outputs: Sequence[str],
+             start_values: dict[str, float | bool | int] | None = None,
+             inputs: Input | None = None, tolerance: float | None = None) -> np.ndarray:
+    """Run one instance from 0 to stop with a fixed communication step; inputs are evaluated
+    at each step's start and held. Returns an array of shape (n_steps + 1, 1 + len(outputs))
+    with time in column 0."""
+    fmu = loaded.slave()
+    try:
+        fmu.setupExperiment(tolerance=tolerance, startTime=0.0)
+        set_values(fmu, loaded, start_values or {})
+        fmu.enterInitializationMode()
+        n = round(stop / step)
+        if inputs is not None:
+            set_values(fmu, loaded, inputs(0.0))
+        fmu.exitInitializationMode()
+        vrs = [loaded.vr[o] for o in outputs]
+        rows = np.empty((n + 1, 1 + len(outputs)))
+        rows[0] = [0.0, *fmu.getReal(vrs)]
+        for k in range(n):
+            t = k * step
+            if inputs is not None:
+                set_values(fmu, loaded, inputs(t))
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+            rows[k + 1] = [(k + 1) * step, *fmu.getReal(vrs)]
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+    return rows

@@ -1,0 +1,395 @@
+"""Every FMU of the project answers misuse with a status and a log line, never a crash:
+illegal call sequences, bad values, failing steps, random call sequences (hypothesis), and
+the C under AddressSanitizer and UndefinedBehaviorSanitizer."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fmpy import platform
+from fmpy.fmi2 import fmi2Error, fmi2OK
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from support import LoadedFmu, load
+
+from fmubuild.compiler import fmi_headers
+from fmubuild.pipeline import available_models
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = available_models()
+DISCARD = 2
+
+
+@pytest.fixture(scope="module", params=MODELS)
+def loaded(request: pytest.FixtureRequest, fmus: dict[str, Path]) -> Iterator[LoadedFmu]:
+    fmu = load(fmus[request.param])
+    yield fmu
+    fmu.close()
+
+
+class Raw:
+    """The FMU's fmi2 functions called directly: statuses are returned, not raised."""
+
+    def __init__(self, loaded: LoadedFmu, name: str = "raw", logging_on: bool = True) -> None:
+        self.loaded = loaded
+        self.slave = loaded.slave(name, logging_on=logging_on)
+        self.c = self.slave.component
+        self.dll = self.slave.dll
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.dll, name)
+
+    def real_vrs(self, causality: str | None = None) -> list[int]:
+        return [v.valueReference for v in self.loaded.md.modelVariables
+                if v.type == "Real" and (causality is None or v.causality == causality)]
+
+    def set_real(self, name: str, value: float) -> int:
+        vr = (ctypes.c_uint * 1)(self.loaded.vr[name])
+        return self.dll.fmi2SetReal(self.c, vr, 1, (ctypes.c_double * 1)(value))
+
+    def get_real(self, names: list[str]) -> tuple[int, list[float]]:
+        vr = (ctypes.c_uint * len(names))(*(self.loaded.vr[n] for n in names))
+        buf = (ctypes.c_double * len(names))()
+        status = self.dll.fmi2GetReal(self.c, vr, len(names), buf)
+        return status, list(buf)
+
+    def init(self) -> None:
+        assert self.dll.fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0) == fmi2OK
+        assert self.dll.fmi2EnterInitializationMode(self.c) == fmi2OK
+        assert self.dll.fmi2ExitInitializationMode(self.c) == fmi2OK
+
+    def free(self) -> None:
+        self.slave.freeInstance()
+
+
+@pytest.fixture
+def raw(loaded: LoadedFmu) -> Iterator[Raw]:
+    loaded.messages.clear()
+    instance = Raw(loaded)
+    yield instance
+    instance.free()
+
+
+def _last_error(loaded: LoadedFmu) -> str:
+    errors = loaded.errors()
+    assert errors, "an error status must come with a log line"
+    return errors[-1]
+
+
+def test_step_before_initialisation_is_an_error(raw: Raw) -> None:
+    assert raw.fmi2DoStep(raw.c, 0.0, 0.1, 1) == fmi2Error
+    assert "fmi2DoStep: illegal call in state 'instantiated'" in _last_error(raw.loaded)
+    # the error state admits a reset, after which the instance works again
+    assert raw.fmi2Reset(raw.c) == fmi2OK
+    raw.init()
+    assert raw.fmi2DoStep(raw.c, 0.0, 0.1, 1) == fmi2OK
+
+
+def test_get_before_initialisation_and_set_of_fixed_parameter_in_step_mode(raw: Raw) -> None:
+    real = raw.real_vrs()
+    assert raw.get_real([next(v.name for v in raw.loaded.md.modelVariables
+                              if v.valueReference == real[0])])[0] == fmi2Error
+    raw.fmi2Reset(raw.c)
+    raw.init()
+    fixed = next((v.name for v in raw.loaded.md.modelVariables
+                  if v.causality == "parameter" and v.variability == "fixed"
+                  and v.type == "Real"), None)
+    if fixed is None:
+        pytest.skip("no fixed Real parameter")
+    assert raw.set_real(fixed, 1.0) == fmi2Error
+    assert f"fmi2SetReal: {fixed} cannot be set in state 'step mode'" in _last_error(raw.loaded)
+
+
+def test_calculated_values_cannot_be_set(raw: Raw) -> None:
+    calculated = [v.name for v in raw.loaded.md.modelVariables
+                  if v.type == "Real" and (v.causality == "calculatedParameter"
+                                           or v.initial == "calculated")]
+    if not calculated:
+        pytest.skip("no calculated Real variable")
+    assert raw.set_real(calculated[0], 1.0) == fmi2Error
+    assert "calculated by the FMU" in _last_error(raw.loaded)
+
+
+def test_unknown_value_reference_and_wrong_type(raw: Raw) -> None:
+    vr = (ctypes.c_uint * 1)(10_000)
+    assert raw.fmi2SetReal(raw.c, vr, 1, (ctypes.c_double * 1)(0.0)) == fmi2Error
+    assert "value reference 10000 is not a variable" in _last_error(raw.loaded)
+    raw.fmi2Reset(raw.c)
+    real_vr = (ctypes.c_uint * 1)(raw.real_vrs()[0])
+    assert raw.fmi2SetInteger(raw.c, real_vr, 1, (ctypes.c_int * 1)(1)) == fmi2Error
+    assert "a Real variable" in _last_error(raw.loaded)
+
+
+def test_null_arrays_are_errors(raw: Raw) -> None:
+    assert raw.fmi2SetReal(raw.c, None, 3, None) == fmi2Error
+    assert "is NULL but nvr = 3" in _last_error(raw.loaded)
+
+
+def test_non_finite_inputs_are_rejected(raw: Raw) -> None:
+    inputs = [v.name for v in raw.loaded.md.modelVariables
+              if v.causality == "input" and v.type == "Real"]
+    raw.init()
+    for value in (math.nan, math.inf, -math.inf):
+        assert raw.set_real(inputs[0], value) == fmi2Error
+        assert f"{inputs[0]} = " in _last_error(raw.loaded)
+        assert "finite" in _last_error(raw.loaded)
+        raw.fmi2Reset(raw.c)
+        raw.init()
+
+
+def test_positive_parameters_reject_zero_and_negative_values(raw: Raw) -> None:
+    """Every parameter declared with min="0" refuses a negative value, naming it."""
+    bounded = [v.name for v in raw.loaded.md.modelVariables
+               if v.causality == "parameter" and v.type == "Real" and v.min is not None
+               and float(v.min) == 0.0]
+    if not bounded:
+        pytest.skip("no parameter with a lower bound of 0")
+    for name in bounded:
+        assert raw.set_real(name, -1.0) == fmi2Error
+        assert f"{name} = -1 is not allowed" in _last_error(raw.loaded)
+        raw.fmi2Reset(raw.c)
+
+
+def test_log_messages_escape_format_characters(raw: Raw) -> None:
+    """The logger gets a printf-style message: a '%' from user data must arrive escaped
+    (fmpy's logger proxy formats it with vsnprintf), and '#' as FMI's '##' (a lone '#'
+    would start a value-reference escape like #r1#)."""
+    categories = (ctypes.c_char_p * 1)(b"%s%s%n#r1#")
+    assert raw.fmi2SetDebugLogging(raw.c, 1, 1, categories) == fmi2Error
+    assert 'unknown log category "%s%s%n##r1##"' in _last_error(raw.loaded)
+
+
+def test_logging_honours_logging_on_and_categories(loaded: LoadedFmu) -> None:
+    loaded.messages.clear()
+    quiet = Raw(loaded, "quiet", logging_on=False)
+    try:
+        quiet.fmi2Reset(quiet.c)
+        assert not loaded.messages                      # events are off
+        assert quiet.fmi2DoStep(quiet.c, 0.0, 0.1, 1) == fmi2Error
+        assert len(loaded.errors()) == 1                # errors are always reported
+        quiet.fmi2Reset(quiet.c)
+        events = (ctypes.c_char_p * 1)(b"logEvents")
+        assert quiet.fmi2SetDebugLogging(quiet.c, 1, 1, events) == fmi2OK
+        quiet.fmi2Reset(quiet.c)
+        assert any("fmi2Reset" in m for _, _, m in loaded.messages)
+        errors = (ctypes.c_char_p * 1)(b"logStatusError")
+        assert quiet.fmi2SetDebugLogging(quiet.c, 0, 1, errors) == fmi2OK
+        count = len(loaded.messages)
+        assert quiet.fmi2DoStep(quiet.c, 0.0, 0.1, 1) == fmi2Error
+        assert len(loaded.messages) == count            # error category switched off
+    finally:
+        quiet.free()
+
+
+def test_communication_point_is_checked(raw: Raw) -> None:
+    raw.init()
+    assert raw.fmi2DoStep(raw.c, 0.0, 0.1, 1) == fmi2OK
+    assert raw.fmi2DoStep(raw.c, 0.1 + 1e-12, 0.1, 1) == fmi2OK   # within tolerance
+    assert raw.fmi2DoStep(raw.c, 0.3, 0.1, 1) == fmi2Error
+    assert "does not match the FMU's time" in _last_error(raw.loaded)
+
+
+def test_deserialising_garbage_is_an_error(raw: Raw) -> None:
+    state = ctypes.c_void_p()
+    raw.init()
+    assert raw.fmi2GetFMUstate(raw.c, ctypes.byref(state)) == fmi2OK
+    size = ctypes.c_size_t()
+    assert raw.fmi2SerializedFMUstateSize(raw.c, state, ctypes.byref(size)) == fmi2OK
+    buf = (ctypes.c_char * size.value)()
+    assert raw.fmi2SerializeFMUstate(raw.c, state, buf, size) == fmi2OK
+    other = ctypes.c_void_p()
+    assert raw.fmi2DeSerializeFMUstate(raw.c, buf, size.value - 1, ctypes.byref(other)) \
+        == fmi2Error
+    raw.fmi2Reset(raw.c)
+    garbage = (ctypes.c_char * size.value)(*([7] * size.value))
+    assert raw.fmi2DeSerializeFMUstate(raw.c, garbage, size, ctypes.byref(other)) == fmi2Error
+    assert "not a serialised state" in _last_error(raw.loaded)
+    raw.fmi2Reset(raw.c)
+    assert raw.fmi2FreeFMUstate(raw.c, ctypes.byref(state)) == fmi2OK
+
+
+def test_unsupported_features_answer_with_an_error(raw: Raw) -> None:
+    raw.init()
+    vr = (ctypes.c_uint * 1)(raw.real_vrs()[0])
+    order = (ctypes.c_int * 1)(1)
+    value = (ctypes.c_double * 1)(0.0)
+    assert raw.fmi2SetRealInputDerivatives(raw.c, vr, 1, order, value) == fmi2Error
+    assert "not supported" in _last_error(raw.loaded)
+    raw.fmi2Reset(raw.c)
+    assert raw.fmi2CancelStep(raw.c) == fmi2Error
+
+
+# ---- Helicopter-specific failures ------------------------------------------------------------
+
+@pytest.fixture
+def heli_raw(fmus: dict[str, Path]) -> Iterator[Raw]:
+    loaded = load(fmus["Helicopter"])
+    instance = Raw(loaded, "heli")
+    yield instance
+    instance.free()
+    loaded.close()
+
+
+@pytest.mark.parametrize(("name", "value"), [("T1", 0.0), ("k2", -0.01), ("m_l", -0.2),
+                                             ("l1", 0.0), ("g", math.nan)])
+def test_non_physical_helicopter_parameters(heli_raw: Raw, name: str, value: float) -> None:
+    assert heli_raw.set_real(name, value) == fmi2Error
+    assert f"fmi2SetReal: {name} = " in _last_error(heli_raw.loaded)
+
+
+def test_vanishing_azimuth_inertia_is_rejected_at_initialisation(heli_raw: Raw) -> None:
+    assert heli_raw.set_real("h", 0.0) == fmi2OK       # with J_A = 0, D11 = 0 at theta = ±pi/2
+    assert heli_raw.fmi2EnterInitializationMode(heli_raw.c) == fmi2OK
+    assert heli_raw.fmi2ExitInitializationMode(heli_raw.c) == fmi2Error
+    assert "D11(theta)" in _last_error(heli_raw.loaded)
+    heli_raw.fmi2Reset(heli_raw.c)
+    assert heli_raw.set_real("h", 0.0) == fmi2OK
+    assert heli_raw.set_real("J_A", 1e-4) == fmi2OK
+    heli_raw.init()
+
+
+def test_a_step_that_would_become_non_finite_is_discarded(heli_raw: Raw) -> None:
+    heli_raw.init()
+    assert heli_raw.fmi2DoStep(heli_raw.c, 0.0, 0.1, 1) == fmi2OK
+    before = heli_raw.get_real(list(("phi", "theta", "omega1")))[1]
+    assert heli_raw.set_real("u1", 1e306) == fmi2OK     # finite, but the rotor speed overflows
+    assert heli_raw.fmi2DoStep(heli_raw.c, 0.1, 0.1, 1) == DISCARD
+    assert "failed" in heli_raw.loaded.messages[-1][2]
+    status, after = heli_raw.get_real(["phi", "theta", "omega1"])
+    assert status == fmi2OK and after == before         # the last good state stays
+    last = ctypes.c_double()
+    assert heli_raw.fmi2GetRealStatus(heli_raw.c, 2, ctypes.byref(last)) == fmi2OK
+    assert last.value == pytest.approx(0.1)
+    assert heli_raw.fmi2DoStep(heli_raw.c, 0.1, 0.1, 1) == fmi2Error   # step failed state
+
+
+# ---- random call sequences -----------------------------------------------------------------
+
+_CALLS = st.sampled_from(["setup", "enter", "exit", "step", "step_bad", "set", "get",
+                          "get_state", "set_state", "terminate", "reset", "logging"])
+_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                    st.floats(-20, 20), st.just(0.0))
+
+
+@pytest.mark.parametrize("model", MODELS)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(calls=st.lists(st.tuples(_CALLS, st.integers(0, 60), _VALUES), max_size=40))
+def test_random_call_sequences_never_crash(fmus: dict[str, Path], model: str,
+                                           calls: list[tuple[str, int, float]]) -> None:
+    """Any sequence of calls returns a valid status; after fmi2Reset the instance simulates
+    exactly like a fresh one."""
+    loaded = _cached(fmus, model)
+    inst = Raw(loaded, "random", logging_on=False)
+    state = ctypes.c_void_p()
+    t = 0.0
+    try:
+        for call, vr, value in calls:
+            status = _do(inst, call, vr, value, t, state)
+            assert status in (0, 1, 2, 3)
+            if call == "step" and status == fmi2OK:
+                t += 0.05
+            if call in ("reset", "setup"):
+                t = 0.0
+        assert inst.fmi2FreeFMUstate(inst.c, ctypes.byref(state)) in (fmi2OK, fmi2Error)
+        inst.fmi2Reset(inst.c)
+        assert _trajectory(inst) == _trajectory_of_fresh(loaded)
+    finally:
+        inst.free()
+
+
+_LOADED: dict[str, LoadedFmu] = {}
+
+
+def _cached(fmus: dict[str, Path], model: str) -> LoadedFmu:
+    if model not in _LOADED:
+        _LOADED[model] = load(fmus[model])
+    return _LOADED[model]
+
+
+def _do(inst: Raw, call: str, vr: int, value: float, t: float, state: ctypes.c_void_p) -> int:
+    c = inst.c
+    vrs = (ctypes.c_uint * 1)(vr)
+    if call == "setup":
+        return inst.fmi2SetupExperiment(c, 1, 1e-8, 0.0, 0, 0.0)
+    if call == "enter":
+        return inst.fmi2EnterInitializationMode(c)
+    if call == "exit":
+        return inst.fmi2ExitInitializationMode(c)
+    if call == "step":
+        return inst.fmi2DoStep(c, t, 0.05, 1)
+    if call == "step_bad":
+        return inst.fmi2DoStep(c, value, value, 1)
+    if call == "set":
+        return inst.fmi2SetReal(c, vrs, 1, (ctypes.c_double * 1)(value))
+    if call == "get":
+        return inst.fmi2GetReal(c, vrs, 1, (ctypes.c_double * 1)())
+    if call == "get_state":
+        return inst.fmi2GetFMUstate(c, ctypes.byref(state))
+    if call == "set_state":
+        return inst.fmi2SetFMUstate(c, state) if state.value else fmi2OK
+    if call == "terminate":
+        return inst.fmi2Terminate(c)
+    if call == "reset":
+        return inst.fmi2Reset(c)
+    return inst.fmi2SetDebugLogging(c, 1, 0, None)
+
+
+def _trajectory(inst: Raw) -> list[float]:
+    inst.init()
+    outputs = [v.name for v in inst.loaded.md.modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    for name in (v.name for v in inst.loaded.md.modelVariables if v.causality == "input"):
+        assert inst.set_real(name, 0.3) == fmi2OK
+    values: list[float] = []
+    for k in range(10):
+        assert inst.fmi2DoStep(inst.c, k * 0.05, 0.05, 1) == fmi2OK
+        values += inst.get_real(outputs)[1]
+    return values
+
+
+_FRESH: dict[str, list[float]] = {}
+
+
+def _trajectory_of_fresh(loaded: LoadedFmu) -> list[float]:
+    key = str(loaded.path)
+    if key not in _FRESH:
+        fresh = Raw(loaded, "fresh", logging_on=False)
+        try:
+            _FRESH[key] = _trajectory(fresh)
+        finally:
+            fresh.free()
+    return _FRESH[key]
+
+
+# ---- sanitizers ----------------------------------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.skipif(platform != "linux64" or shutil.which("cc") is None,
+                    reason="needs a Linux C compiler with the sanitizer runtimes")
+@pytest.mark.parametrize("model", MODELS)
+def test_c_is_clean_under_address_and_undefined_behaviour_sanitizers(
+        fmus: dict[str, Path], model: str, tmp_path: Path) -> None:
+    """The FMU's own sources plus tests/c/fmu_driver.c (a normal run, misuse, corrupt
+    serialised states, 200000 random calls on two instances) under ASan + UBSan."""
+    subprocess.run(["unzip", "-q", str(fmus[model]), "sources/*", "-d", str(tmp_path)],
+                   check=True)
+    sources = tmp_path / "sources"
+    driver = tmp_path / "driver"
+    subprocess.run(["cc", "-std=c99", "-g", "-O1", "-fsanitize=address,undefined",
+                    "-fno-sanitize-recover=all", "-fno-omit-frame-pointer",
+                    f"-I{sources}", f"-I{fmi_headers()}", *map(str, sorted(sources.glob("*.c"))),
+                    str(ROOT / "tests" / "c" / "fmu_driver.c"), "-o", str(driver), "-lm"],
+                   check=True)
+    for seed in ("1", "2"):
+        run = subprocess.run([str(driver), "200000", seed], capture_output=True, text=True,
+                             env={"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0",
+                                  "UBSAN_OPTIONS": "print_stacktrace=1"})
+        assert run.returncode == 0, run.stdout + run.stderr
+        assert run.stderr == "", run.stderr
+        assert run.stdout.startswith("ok:")
