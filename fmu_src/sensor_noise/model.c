@@ -1,0 +1,80 @@
+/* SensorNoise.fmu: sample-and-hold with direct feedthrough at the sample instants. */
+#include <math.h>
+
+#include "fmu_framework.h"
+#include "noise.h"
+
+enum { CHANNEL_PHI = 0, CHANNEL_THETA = 1 };
+
+/* Index of the last sample instant at or before t (with the framework's time tolerance). */
+static int64_t sample_at(const FmuInstance *inst, const ModelData *d, double t)
+{
+    double n = (t - inst->s.start_time) / d->v.Ts;
+    return (int64_t)floor(n + fmu_time_epsilon(t) / d->v.Ts);
+}
+
+static int is_sample_instant(const FmuInstance *inst, const ModelData *d, double t)
+{
+    int64_t k = sample_at(inst, d, t);
+    return fabs(inst->s.start_time + (double)k * d->v.Ts - t) <= fmu_time_epsilon(t);
+}
+
+static double quantise(double x, double q)
+{
+    return q > 0.0 ? q * floor(x / q + 0.5) : x;
+}
+
+static void capture(ModelData *d, int64_t k)
+{
+    d->k = k;
+    d->held_phi = d->v.phi;
+    d->held_theta = d->v.theta;
+}
+
+void model_initialize_data(FmuInstance *inst, ModelData *d)
+{
+    (void)inst;
+    capture(d, 0);
+}
+
+fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+{
+    if (d->v.Ts < 1e-9) {
+        fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "Ts = %g s is below the time resolution 1e-9 s",
+                d->v.Ts);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+void model_calculate(FmuInstance *inst, ModelData *d)
+{
+    ModelVariables *v = &d->v;
+    double z_phi, z_theta, rho = v->correlation;
+    /* feedthrough: at a sample instant the held sample is the input just set */
+    if (inst->s.state != FMU_STATE_INSTANTIATED && is_sample_instant(inst, d, inst->s.time)) {
+        capture(d, sample_at(inst, d, inst->s.time));
+    }
+    z_phi = noise_gaussian(v->seed, CHANNEL_PHI, d->k);
+    z_theta = rho * z_phi + sqrt(1.0 - rho * rho) * noise_gaussian(v->seed, CHANNEL_THETA, d->k);
+    v->phi_meas = quantise(d->held_phi + v->bias_phi + v->sigma_phi * z_phi, v->quant_phi);
+    v->theta_meas =
+        quantise(d->held_theta + v->bias_theta + v->sigma_theta * z_theta, v->quant_theta);
+    v->sample_index = d->k > 2147483647 ? 2147483647 : (fmi2Integer)d->k;
+}
+
+fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+{
+    capture(d, sample_at(inst, d, t));
+    return fmi2OK;
+}
+
+fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+{
+    /* the inputs are held over the step: a sample instant inside (t, t + h] takes them */
+    int64_t k_end = sample_at(inst, d, t + h);
+    if (k_end > sample_at(inst, d, t)) {
+        capture(d, k_end);
+    }
+    return fmi2OK;
+}
