@@ -7,8 +7,11 @@ import sys
 from pathlib import Path
 
 from fmubuild.compiler import BuildError
-from fmubuild.interface import InterfaceError
-from fmubuild.pipeline import ROOT, available_models, build_fmu
+from fmubuild.docs import interface_markdown
+from fmubuild.interface import InterfaceError, load_interface
+from fmubuild.pipeline import INTERFACE_DIR, ROOT, available_models, build_fmu
+
+DOCS = ROOT / "docs" / "interfaces.md"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -19,6 +22,8 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"FMUs to build (default: all of {', '.join(available_models())})")
     parser.add_argument("--out", type=Path, default=ROOT / "build",
                         help="folder for the .fmu files (default: build/)")
+    parser.add_argument("--docs", action="store_true",
+                        help="also write docs/interfaces.md from the interface tables")
     parser.add_argument("--check-generated", action="store_true",
                         help="only check that the generated C under fmu_src/ is up to date "
                              "(exit 1 when stale); build nothing")
@@ -45,6 +50,10 @@ def main(argv: list[str]) -> int:
             return 2
         for path in codegen.write_generated():
             print(f"regenerated {path.relative_to(ROOT)}")
+        if args.docs:
+            interfaces = [load_interface(INTERFACE_DIR / f"{n}.toml") for n in available_models()]
+            DOCS.write_text(interface_markdown(interfaces), encoding="utf-8")
+            print(f"wrote {DOCS.relative_to(ROOT)}")
         for name in names:
             result = build_fmu(name, args.out.resolve())
             print(f"built {result.fmu} ({', '.join(result.platforms)} + sources)")

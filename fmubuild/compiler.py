@@ -31,7 +31,7 @@ class Target:
 LINUX64 = Target("linux64", ".so", ("cc", "gcc", "clang"),
                  ("-shared", "-Wl,--no-undefined", "-lm"))
 WIN64 = Target("win64", ".dll", ("x86_64-w64-mingw32-gcc",),
-               ("-shared", "-static-libgcc", "-Wl,--no-undefined"))
+               ("-shared", "-static-libgcc", "-Wl,--no-undefined", "-Wl,--no-insert-timestamp"))
 
 
 def fmi_headers() -> Path:
@@ -63,12 +63,13 @@ def compile_library(compiler: list[str], target: Target, source_dir: Path, sourc
                     include_dirs: list[Path], output: Path,
                     extra_flags: tuple[str, ...] = ()) -> None:
     """Compile the named files of source_dir into one shared library; fail with the
-    compiler's own message. The compiler runs inside source_dir with relative file names,
-    so no build path ends up in the binary and the same sources give the same bytes."""
+    compiler's own message. The compiler runs inside source_dir with relative file names
+    (mingw's ld derives the DLL's image base from the output name), so no build path ends
+    up in the binary and the same sources give the same bytes."""
     cmd = [*compiler, *WARNINGS, "-O2", "-fvisibility=hidden",
            *(["-fPIC"] if target is LINUX64 else []), *extra_flags,
            *(f"-I{d}" for d in include_dirs), *sources,
-           "-o", str(output.resolve()), *target.link_flags]
+           "-o", os.path.relpath(output.resolve(), source_dir.resolve()), *target.link_flags]
     output.parent.mkdir(parents=True, exist_ok=True)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=source_dir)
     if proc.returncode != 0 or proc.stderr.strip():

@@ -1,0 +1,96 @@
+"""build_fmu.py: reproducible FMUs, clear failures, interface tables and their docs."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from fmubuild.docs import interface_markdown
+from fmubuild.interface import InterfaceError, load_interface
+from fmubuild.pipeline import INTERFACE_DIR, available_models
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _build(out: Path, *args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--out", str(out), *args],
+                          capture_output=True, text=True, env=env, cwd=ROOT)
+
+
+def test_build_prints_what_it_built_and_is_byte_reproducible(tmp_path: Path) -> None:
+    first, second = _build(tmp_path / "a", "SensorNoise"), _build(tmp_path / "b", "SensorNoise")
+    assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
+    assert f"built {tmp_path / 'a' / 'SensorNoise.fmu'}" in first.stdout
+    assert "warning" not in (first.stdout + first.stderr).lower()
+    digest = [hashlib.sha256((tmp_path / d / "SensorNoise.fmu").read_bytes()).hexdigest()
+              for d in ("a", "b")]
+    assert digest[0] == digest[1]
+
+
+def test_fmu_layout(fmus: dict[str, Path]) -> None:
+    for name, path in fmus.items():
+        with zipfile.ZipFile(path) as zf:
+            names = set(zf.namelist())
+        assert "modelDescription.xml" in names
+        assert f"binaries/linux64/{name}.so" in names
+        assert "sources/fmu_variables.c" in names and "sources/fmi2Functions.h" not in names
+
+
+def test_only_fmi2_functions_are_exported(fmus: dict[str, Path], tmp_path: Path) -> None:
+    for name, path in fmus.items():
+        with zipfile.ZipFile(path) as zf:
+            zf.extract(f"binaries/linux64/{name}.so", tmp_path)
+        out = subprocess.run(["nm", "-D", "--defined-only",
+                              str(tmp_path / "binaries" / "linux64" / f"{name}.so")],
+                             capture_output=True, text=True, check=True).stdout
+        symbols = [line.split()[-1] for line in out.splitlines() if " T " in line]
+        assert symbols and all(s.startswith("fmi2") for s in symbols), symbols
+
+
+def test_missing_compiler_is_a_clear_error(tmp_path: Path) -> None:
+    env = {**os.environ, "CC": "no-such-compiler-xyz"}
+    result = _build(tmp_path, "SensorNoise", env=env)
+    assert result.returncode == 2
+    assert "no-such-compiler-xyz" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_unknown_fmu_name(tmp_path: Path) -> None:
+    result = _build(tmp_path, "Nope")
+    assert result.returncode == 2 and "unknown FMU(s) Nope" in result.stderr
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ('variability = "continuous"', 'variability = "continuous"\nvariability = "fixed"',
+     "line 34"),
+    ('name = "theta"', 'name = "phi"', "variable 2 (phi): duplicate variable name 'phi'"),
+    ('unit = "rad"', 'unit = "furlong"', "variable 1 (phi): unknown unit 'furlong'"),
+    ('check = "positive"', 'check = "odd"', "`check` must be one of"),
+    ('[model]', '[modell]\n[model]', "unknown table(s) ['modell']"),
+])
+def test_interface_table_mistakes_name_the_place(tmp_path: Path, old: str, new: str,
+                                                 message: str) -> None:
+    text = (INTERFACE_DIR / "SensorNoise.toml").read_text(encoding="utf-8")
+    assert old in text
+    bad = tmp_path / "SensorNoise.toml"
+    bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(InterfaceError) as info:
+        load_interface(bad)
+    assert str(bad) in str(info.value) and message in str(info.value)
+
+
+def test_interfaces_doc_is_up_to_date() -> None:
+    interfaces = [load_interface(INTERFACE_DIR / f"{n}.toml") for n in available_models()]
+    on_disk = (ROOT / "docs" / "interfaces.md").read_text(encoding="utf-8")
+    assert on_disk == interface_markdown(interfaces), "run: python build_fmu.py --docs"
+
+
+def test_check_generated_flag() -> None:
+    result = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--check-generated"],
+                            capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stdout
