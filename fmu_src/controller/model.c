@@ -1,0 +1,108 @@
+/* Controller.fmu: runs the sampled controller of controller_core.c inside fmi2DoStep.
+
+   At every sample instant t_k = startTime + k*Ts that falls in [t, t + h) of a step the
+   controller samples its inputs (held over the step) and computes (u1, u2); the outputs
+   show the latest sample at the end of the step and hold until the next one. The outputs
+   do not depend on the inputs within a step (no direct feedthrough). */
+#include <math.h>
+
+#include "controller_core.h"
+#include "fmu_framework.h"
+
+/* Every Real field of CtrlParams, named as the FMU parameter. */
+#define CTRL_REAL_PARAMETERS                                                                 \
+    X(Ts) X(wf_theta) X(wf_phi) X(Kp_theta) X(Ki_theta) X(Kd_theta) X(Tf_theta) X(tr_theta) \
+    X(Imax_theta) X(vmax_theta) X(ereset_theta) X(Kp_phi) X(Ki_phi) X(Kd_phi) X(Tf_phi)     \
+    X(tr_phi) X(Imax_phi) X(vmax_phi) X(ereset_phi) X(u1_min) X(u1_max) X(u2_min)         \
+    X(u2_max) X(l1) X(l2) X(m_l) X(h) X(m_w) X(l_w) X(m1) X(m2) X(T1) X(T2) X(k1) X(k2)     \
+    X(C1) X(C2) X(D1) X(D2) X(J_A) X(g)
+
+static void params_of(const ModelVariables *v, CtrlParams *p)
+{
+#define X(name) p->name = v->name;
+    CTRL_REAL_PARAMETERS
+#undef X
+    p->corrected = v->corrected ? 1 : 0;
+    p->rotors_at_rest = v->rotors_at_rest ? 1 : 0;
+}
+
+static void inputs_of(const ModelVariables *v, CtrlInputs *in)
+{
+    in->theta_ref = v->theta_ref;
+    in->phi_ref = v->phi_ref;
+    in->theta_meas = v->theta_meas;
+    in->phi_meas = v->phi_meas;
+}
+
+void model_initialize_data(FmuInstance *inst, ModelData *d)
+{
+    (void)inst;
+    d->next_k = 0;
+}
+
+fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+{
+    CtrlParams p;
+    char message[256];
+    params_of(&d->v, &p);
+    if (ctrl_check_params(&p, message, sizeof(message)) != 0) {
+        fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "invalid parameter: %s", message);
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* Before step mode the outputs are those ctrl_init gives for the current inputs, so a
+   master that propagates values in initialisation mode sees the start voltages. */
+void model_calculate(FmuInstance *inst, ModelData *d)
+{
+    CtrlParams p;
+    CtrlInputs in;
+    CtrlState scratch;
+    double u[2];
+    char message[256];
+    if (inst->s.state != FMU_STATE_INITIALIZATION) {
+        return;
+    }
+    params_of(&d->v, &p);
+    if (ctrl_check_params(&p, message, sizeof(message)) != 0) {
+        return; /* reported by model_validate when initialisation ends */
+    }
+    inputs_of(&d->v, &in);
+    ctrl_init(&p, &scratch, &in, u);
+    d->v.u1 = u[0];
+    d->v.u2 = u[1];
+}
+
+fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+{
+    CtrlParams p;
+    CtrlInputs in;
+    double u[2];
+    (void)t;
+    params_of(&d->v, &p);
+    inputs_of(&d->v, &in);
+    ctrl_init(&p, &d->s, &in, u);
+    d->v.u1 = u[0];
+    d->v.u2 = u[1];
+    d->next_k = 0;
+    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "start voltages u1 = %g V, u2 = %g V", u[0], u[1]);
+    return fmi2OK;
+}
+
+fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+{
+    CtrlParams p;
+    CtrlInputs in;
+    double u[2];
+    const double end = t + h - fmu_time_epsilon(t + h);
+    params_of(&d->v, &p);
+    inputs_of(&d->v, &in);
+    while (inst->s.start_time + (double)d->next_k * p.Ts < end) {
+        ctrl_sample(&p, &d->s, &in, u);
+        d->v.u1 = u[0];
+        d->v.u2 = u[1];
+        d->next_k++;
+    }
+    return fmi2OK;
+}
