@@ -84,12 +84,12 @@ static int real_allowed(FmuInstance *inst, const FmuVariable *var, double value)
     } else if (var->check == FMU_CHECK_NONNEGATIVE && !(value >= 0.0)) {
         rule = ">= 0";
     } else if ((var->has_min && value < var->min) || (var->has_max && value > var->max)) {
-        fmu_error(inst, "fmi2SetReal: %s = %.17g is outside its range [%g, %g]", var->name, value,
+        fmu_error(inst, "fmi2SetReal: %s = %.12g is outside its range [%g, %g]", var->name, value,
                   var->has_min ? var->min : -HUGE_VAL, var->has_max ? var->max : HUGE_VAL);
         return 0;
     }
     if (rule != NULL) {
-        fmu_error(inst, "fmi2SetReal: %s = %.17g is not allowed: it must be %s", var->name, value,
+        fmu_error(inst, "fmi2SetReal: %s = %.12g is not allowed: it must be %s", var->name, value,
                   rule);
         return 0;
     }

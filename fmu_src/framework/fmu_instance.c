@@ -221,7 +221,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
     }
     inst->dirty = 1;
     inst->s.state = FMU_STATE_STEP_COMPLETE;
-    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2ExitInitializationMode: step mode at t = %.17g",
+    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2ExitInitializationMode: step mode at t = %.12g",
             inst->s.time);
     return status;
 }

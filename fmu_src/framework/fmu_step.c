@@ -19,11 +19,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                                "finite and the step size > 0", t, h);
     }
     if (fabs(t - inst->s.time) > fmu_time_epsilon(inst->s.time)) {
-        return fmu_error(inst, "fmi2DoStep: communication point %.17g does not match the FMU's "
-                               "time %.17g", t, inst->s.time);
+        return fmu_error(inst, "fmi2DoStep: communication point %.12g does not match the FMU's "
+                               "time %.12g", t, inst->s.time);
     }
     if (inst->s.stop_time_defined && t + h > inst->s.stop_time + fmu_time_epsilon(t)) {
-        return fmu_error(inst, "fmi2DoStep: the step to %.17g goes beyond the stop time %.17g",
+        return fmu_error(inst, "fmi2DoStep: the step to %.12g goes beyond the stop time %.12g",
                          t + h, inst->s.stop_time);
     }
     fmu_update_calculated(inst);

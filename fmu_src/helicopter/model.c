@@ -145,8 +145,8 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     d->steps += counters.steps;
     if (result != DOPRI5_OK) {
         fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
-                "fmi2DoStep: the step from t = %.17g to %.17g failed: %s (theta = %g, dphi = %g); "
-                "the state stays at t = %.17g", t, t + h, dopri5_result_text(result), v->theta,
+                "fmi2DoStep: the step from t = %.12g to %.12g failed: %s (theta = %g, dphi = %g); "
+                "the state stays at t = %.12g", t, t + h, dopri5_result_text(result), v->theta,
                 v->dphi, t);
         return fmi2Discard;
     }

@@ -1,0 +1,82 @@
+"""The two kinds of failure the orchestrator reports.
+
+* :class:`UserError`: something in the user's input is wrong (scenario file, FMU path,
+  command-line argument). It carries the file, the place in it and the fix; the command line
+  prints it as one message and exits with status 2, without a traceback.
+* :class:`FmuFailure`: an FMU answered a call with Discard, Error or Fatal during a run. The
+  run stops, the results recorded so far are kept, the command line exits with status 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Location:
+    """A place in a file: 1-based line and column when known."""
+
+    file: Path | None = None
+    line: int | None = None
+    col: int | None = None
+
+    def __str__(self) -> str:
+        parts = [str(self.file) if self.file is not None else "<scenario>"]
+        if self.line is not None:
+            parts.append(str(self.line))
+            if self.col is not None:
+                parts.append(str(self.col))
+        return ":".join(parts)
+
+
+class UserError(Exception):
+    """A mistake in the user's input: one message naming the file, the place and the fix."""
+
+    def __init__(self, message: str, where: Location | None = None, fix: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.where = where
+        self.fix = fix
+
+    @property
+    def file(self) -> Path | None:
+        return self.where.file if self.where is not None else None
+
+    @property
+    def line(self) -> int | None:
+        return self.where.line if self.where is not None else None
+
+    @property
+    def col(self) -> int | None:
+        return self.where.col if self.where is not None else None
+
+    def __str__(self) -> str:
+        head = f"{self.where}: {self.message}" if self.where is not None else self.message
+        return head if not self.fix else f"{head}\n  fix: {self.fix}"
+
+
+STATUS_NAMES = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+def status_name(status: int) -> str:
+    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
+
+
+class FmuFailure(Exception):
+    """An FMU returned Discard, Error or Fatal (or could not be instantiated)."""
+
+    def __init__(self, instance: str, function: str, status: int, time: float,
+                 log_line: str | None):
+        self.instance = instance
+        self.function = function
+        self.status = status
+        self.time = time
+        self.log_line = log_line
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        said = (f"; the FMU said: {self.log_line}" if self.log_line
+                else "; the FMU logged no message")
+        return (f"{self.instance}: {self.function} at t = {self.time!r} returned "
+                f"{status_name(self.status)}{said}")

@@ -1,0 +1,253 @@
+"""Running a system: the run itself (``simulate``, instances kept alive for repeated runs)
+and a complete run with result files and a summary (``run_system``, ``run_scenario``)."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from orchestrate.algorithms import StepFailed, chunk_function, hot_order
+from orchestrate.errors import FmuFailure, UserError
+from orchestrate.plan import build_plan, failure_of, initialize, result_columns
+from orchestrate.recorder import Column, write_csv
+from orchestrate.scenario import ScalarValue, Scenario, load_scenario
+from orchestrate.system import Instances, System, build_system
+
+LOG = logging.getLogger("orchestrate")
+CHUNK = 1000          # macro steps per inner loop (stimuli are evaluated per chunk)
+
+
+@dataclass
+class RunData:
+    """What one run produced, before anything is written to files."""
+
+    data: NDArray[np.void]              # structured array: "time", then "inst.var" fields
+    columns: list[Column]
+    failure: FmuFailure | None = None
+    interrupted: bool = False
+    steps: int = 0                      # communication steps completed
+    simulated_time: float = 0.0
+    wall_time: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None and not self.interrupted
+
+
+def _empty(columns: list[Column]) -> NDArray[np.void]:
+    formats = {"Real": np.float64, "Integer": np.int32, "Boolean": np.bool_}
+    return np.zeros(0, dtype=[(c.name, formats[c.type]) for c in columns])
+
+
+def _progress(system: System, enabled: bool) -> tqdm[None]:
+    return tqdm(total=system.n_steps, unit="step", delay=1.0, leave=False, file=sys.stderr,
+                disable=None if enabled else True, desc=system.name, dynamic_ncols=True)
+
+
+def simulate(system: System, live: Instances,
+             overrides: Mapping[str, ScalarValue] | None = None,
+             progress: bool = False) -> RunData:
+    """One run of an already validated system on live instances (fmi2Reset first when the
+    instances ran before). overrides: {'inst.var': value} for parameters and start values.
+    An FMU failure does not raise: the rows up to the last completed communication point
+    are returned with RunData.failure set."""
+    live.prepare_run()
+    plan = build_plan(system, live)
+    values = system.with_values(overrides or {})
+    result = RunData(data=_empty(plan.recorder.columns), columns=plan.recorder.columns)
+    n_steps, start, h = system.n_steps, system.start, system.step
+    loop, hot = chunk_function(system.algorithm), hot_order(plan)
+    k = 0
+    wall = time.perf_counter()
+    bar = _progress(system, progress)
+    try:
+        initialize(plan, values)
+        next_rec = 0
+        while k < n_steps:
+            k1 = min(n_steps, k + CHUNK)
+            times = start + np.arange(k, k1, dtype=np.float64) * h
+            stim = plan.stimulus_rows(times)
+            next_rec = loop(plan, hot, k, k1, stim, next_rec)
+            bar.update(k1 - k)
+            k = k1
+        plan.recorder.write_pre(system.time(n_steps))
+        plan.set_stimuli(plan.stimulus_rows(np.array([system.time(n_steps)])), 0)
+        plan.gather_inputs()
+        plan.recorder.write_post()
+    except StepFailed as exc:
+        k = round((exc.time - start) / h)
+        result.failure = failure_of(plan, exc.index, exc.function, exc.status, exc.time)
+    except FmuFailure as exc:
+        result.failure = exc
+    except KeyboardInterrupt:
+        result.interrupted = True
+    finally:
+        bar.close()
+    if plan.recorder.pending:
+        plan.recorder.write_post()
+    for problem in live.terminate(system.time(k)):
+        LOG.warning("%s", problem)
+    result.wall_time = time.perf_counter() - wall
+    result.steps = k
+    result.simulated_time = system.time(k) - start
+    result.data = plan.recorder.result()
+    return result
+
+
+# ---- complete runs ----------------------------------------------------------------------------
+
+
+@dataclass
+class RunResult(RunData):
+    """A run with its files. Paths are None for files that were not written."""
+
+    name: str = ""
+    out_dir: Path = field(default_factory=Path)
+    csv: Path | None = None
+    png: Path | None = None
+    meta: Path | None = None
+    log: Path | None = None
+    algorithm: str = ""
+    order: list[str] = field(default_factory=list)
+    n_steps: int = 0
+    step: float = 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock time (> 1: faster than real time)."""
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def summary(self) -> str:
+        if self.ok:
+            head = (f"{self.name}: completed {self.steps} steps of {self.step!r} s "
+                    f"({self.algorithm}: {', '.join(self.order)})")
+        elif self.interrupted:
+            head = f"{self.name}: interrupted after {self.steps} of {self.n_steps} steps"
+        else:
+            head = (f"{self.name}: FAILED after {self.steps} of {self.n_steps} steps\n"
+                    f"  {self.failure}")
+        files = [p for p in (self.csv, self.png, self.meta, self.log) if p is not None]
+        lines = [head,
+                 f"  simulated time  {self.simulated_time:.6g} s",
+                 f"  wall time       {self.wall_time:.3f} s (real-time factor "
+                 f"{self.real_time_factor:.3g})"]
+        if files:
+            lines.append(f"  results         {_shown(files[0])} ({len(self.data)} rows x "
+                         f"{len(self.columns)} columns)")
+            lines.extend(f"                  {_shown(p)}" for p in files[1:])
+        return "\n".join(lines)
+
+
+def _shown(path: Path) -> str:
+    """Relative to the current directory when the file is below it, else absolute."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def out_dir_for(scenario: Scenario, out_dir: str | Path | None) -> Path:
+    """--out (relative to the current directory) > output.dir (relative to the scenario file)
+    > results/<scenario name>/ in the current directory."""
+    if out_dir is not None:
+        return Path(out_dir).resolve()
+    if scenario.output.dir is not None:
+        return (scenario.base_dir / scenario.output.dir).resolve()
+    return (Path.cwd() / "results" / scenario.name).resolve()
+
+
+def _meta(system: System, run: RunData) -> dict[str, object]:
+    status = "completed" if run.ok else "interrupted" if run.interrupted else "failed"
+    return {
+        "scenario": system.scenario.file.name if system.scenario.file else system.name,
+        "status": status,
+        "failure": None if run.failure is None else str(run.failure),
+        "algorithm": system.algorithm,
+        "order": system.order,
+        "start": system.start, "stop": system.stop, "step": system.step,
+        "output_interval": system.step * system.record_every,
+        "columns": [{"name": c.name, "type": c.type, "unit": c.unit, "causality": c.causality}
+                    for c in run.columns],
+    }
+
+
+class _RunLog:
+    """Everything the orchestrator and the FMUs log goes to <out>/run.log during a run."""
+
+    def __init__(self, path: Path):
+        self.handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+        self.handler.setFormatter(logging.Formatter("%(levelname)-8s %(name)s: %(message)s"))
+        self.handler.setLevel(logging.DEBUG)
+        self.previous = LOG.level
+
+    def __enter__(self) -> _RunLog:
+        LOG.addHandler(self.handler)
+        LOG.setLevel(logging.DEBUG)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        LOG.removeHandler(self.handler)
+        LOG.setLevel(self.previous)
+        self.handler.close()
+
+
+def run_system(system: System, out_dir: str | Path | None = None, *,
+               plot: bool | None = None, progress: bool = False) -> RunResult:
+    """Instantiate, run once, write <name>.csv, <name>.png, <name>.json and run.log."""
+    out = out_dir_for(system.scenario, out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "run.log").touch()
+    except OSError as exc:
+        where = system.scenario.where("output", "dir") if out_dir is None else None
+        raise UserError(f"cannot write the results to {out}: {exc.strerror or exc}", where,
+                        "choose another folder with --out DIR") from None
+    log_path = out / "run.log"
+    with _RunLog(log_path):
+        LOG.info("scenario %s: %d instances, %s, order %s, %d steps of %r s", system.name,
+                 len(system.instances), system.algorithm, " -> ".join(system.order),
+                 system.n_steps, system.step)
+        wall = time.perf_counter()
+        try:
+            with Instances(system) as live:
+                run = simulate(system, live, progress=progress)
+        except FmuFailure as failure:   # instantiation failed
+            columns = result_columns(system)
+            run = RunData(data=_empty(columns), columns=columns, failure=failure)
+        run.wall_time = time.perf_counter() - wall
+        result = RunResult(**vars(run), name=system.name, out_dir=out, log=log_path,
+                           algorithm=system.algorithm, order=list(system.order),
+                           n_steps=system.n_steps, step=system.step)
+        result.csv = out / f"{system.name}.csv"
+        write_csv(result.csv, run.data)
+        result.meta = out / f"{system.name}.json"
+        result.meta.write_text(json.dumps(_meta(system, run), indent=2) + "\n",
+                               encoding="utf-8")
+        if (system.scenario.output.plot if plot is None else plot) and len(run.data) > 1:
+            from orchestrate.plot import plot_result
+            result.png = out / f"{system.name}.png"
+            plot_result(run.data, {c.name: c for c in run.columns}, result.png,
+                        title=system.name)
+        if run.failure is not None:
+            LOG.error("%s", run.failure)
+        LOG.info("%s", result.summary())
+    return result
+
+
+def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None, *,
+                 plot: bool | None = None, progress: bool = False) -> RunResult:
+    """Load (if given a path), validate against the FMUs, run, write the result files.
+    UserError for mistakes in the scenario; an FMU failure is reported in the result."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    return run_system(build_system(scenario), out_dir, plot=plot, progress=progress)

@@ -1,0 +1,592 @@
+"""The system a scenario describes: FMU instances, their variables, the connection graph,
+the Gauss-Seidel order and algebraic-loop detection (everything checked before a run), and
+the live instances that runs use (instantiated once, fmi2Reset between runs).
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+
+from orchestrate.errors import FmuFailure, Location, UserError
+from orchestrate.fmu_io import (
+    BOOLEAN,
+    INTEGER,
+    REAL,
+    STRING,
+    FmuFileError,
+    FmuModel,
+    Slave,
+    Variable,
+    extract,
+    read_model,
+    remove_extracted,
+)
+from orchestrate.scenario import ScalarValue, Scenario, TableStimulus, close_matches
+from orchestrate.stimuli import StimulusSpec, Table, TableError, load_table
+
+TIME_TOL = 1e-9
+
+
+@dataclass(frozen=True, order=True)
+class VarRef:
+    instance: str
+    variable: str
+
+    def __str__(self) -> str:
+        return f"{self.instance}.{self.variable}"
+
+
+@dataclass(frozen=True)
+class Connection:
+    src: VarRef
+    dst: VarRef
+    type: str
+    index: int           # position in the scenario's connection list
+    where: Location
+
+
+@dataclass
+class InstanceDef:
+    name: str
+    model: FmuModel
+    values: list[tuple[Variable, ScalarValue]]   # parameters and start values, in that order
+    step_multiple: int
+    where: Location
+
+
+@dataclass(frozen=True)
+class StimulusDef:
+    target: VarRef
+    variable: Variable
+    spec: StimulusSpec
+    table: Table | None
+    where: Location
+
+
+@dataclass
+class System:
+    """A validated system: everything a run needs, checked against the FMUs."""
+
+    scenario: Scenario
+    instances: dict[str, InstanceDef]    # in scenario listing order
+    connections: list[Connection]
+    stimuli: list[StimulusDef]
+    order: list[str]                     # Gauss-Seidel order, also the initialisation order
+    record: list[VarRef]
+    start: float
+    stop: float
+    step: float
+    n_steps: int
+    record_every: int                    # output interval in communication steps
+    tolerance: float | None
+    algorithm: str
+    inputs_set: dict[VarRef, Connection | StimulusDef] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+    def variable(self, ref: VarRef) -> Variable:
+        return self.instances[ref.instance].model.variables[ref.variable]
+
+    def time(self, k: int) -> float:
+        """Communication point t_k = start + k * step."""
+        return self.start + k * self.step
+
+    def with_values(self, overrides: Mapping[str, ScalarValue]) -> dict[str, list[
+            tuple[Variable, ScalarValue]]]:
+        """Each instance's parameters and start values with overrides ('inst.var': value)
+        applied; UserError for an unknown or unsettable variable or a wrong type."""
+        result = {name: list(inst.values) for name, inst in self.instances.items()}
+        for key, value in overrides.items():
+            ref = _split_ref(key, self.instances, Location(None), "override")
+            var = self.variable(ref)
+            if var.causality != "parameter" and not var.settable_before_init:
+                raise UserError(f"{key} cannot be set before initialisation", None,
+                                "override parameters and start values only")
+            _check_value(var, value, ref, Location(None))
+            values = [(v, x) for v, x in result[ref.instance] if v.name != var.name]
+            result[ref.instance] = [*values, (var, value)]
+        return result
+
+
+# ---- building ------------------------------------------------------------------------------
+
+
+def _fmu_path(scenario: Scenario, name: str) -> Path:
+    return (scenario.base_dir / scenario.fmus[name].path).resolve()
+
+
+def _load_model(scenario: Scenario, name: str, cache: dict[Path, FmuModel]) -> FmuModel:
+    path = _fmu_path(scenario, name)
+    if path in cache:
+        return cache[path]
+    where = scenario.where("fmus", name, "path")
+    written = scenario.fmus[name].path
+    try:
+        model = read_model(path)
+    except FmuFileError as exc:
+        if exc.message == "not found" and "build" in Path(written).parts:
+            raise UserError(f"FMU {written} ({path}) not found; build the FMUs first: "
+                            "python build_fmu.py", where,
+                            "run python build_fmu.py in the repository root") from None
+        fix = exc.fix
+        if exc.message == "not found":
+            fix = f"check the path; it is relative to the scenario's folder {scenario.base_dir}"
+        raise UserError(f"FMU {written} ({path}) {exc.message}", where, fix) from None
+    cache[path] = model
+    return model
+
+
+def _names_of(model: FmuModel, causalities: Iterable[str]) -> list[str]:
+    wanted = set(causalities)
+    return [v.name for v in model.variables.values() if v.causality in wanted]
+
+
+def _unknown_variable(ref: VarRef, model: FmuModel, where: Location, role: str,
+                      causalities: Sequence[str]) -> UserError:
+    candidates = list(model.variables)
+    preferred = _names_of(model, causalities)
+    hint = close_matches(ref.variable, preferred) or close_matches(ref.variable, candidates)
+    listing = ", ".join(preferred) if preferred else "none"
+    fix = (hint + " " if hint else "") + f"{'/'.join(causalities)}s of {ref.instance}: {listing}"
+    return UserError(f"{role}: instance {ref.instance!r} ({model.path.name}) has no variable "
+                     f"{ref.variable!r}", where, fix)
+
+
+def _split_ref(text: str, instances: Mapping[str, InstanceDef], where: Location,
+               role: str) -> VarRef:
+    """'inst.var' -> VarRef with the instance and variable checked."""
+    names = list(instances)
+    if "." not in text:
+        raise UserError(f"{role}: {text!r} is not of the form instance.variable", where,
+                        "write e.g. heli.theta")
+    inst, var = text.split(".", 1)
+    if inst not in names:
+        hint = close_matches(inst, names)
+        raise UserError(f"{role}: unknown instance {inst!r} in {text!r}", where,
+                        (hint + " " if hint else "") + "instances: " + ", ".join(names))
+    ref = VarRef(inst, var)
+    if var not in instances[inst].model.variables:
+        raise _unknown_variable(ref, instances[inst].model, where, role,
+                                ("parameter", "input", "output"))
+    return ref
+
+
+def _a(word: str) -> str:
+    """'an input', 'a parameter'."""
+    return ("an " if word[:1].lower() in "aeiou" else "a ") + word
+
+
+_PY_TYPES = {REAL: "a number", INTEGER: "an integer", BOOLEAN: "true or false",
+             STRING: "text"}
+
+
+def _value_ok(var: Variable, value: ScalarValue) -> bool:
+    if var.type == REAL:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if var.type == INTEGER:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if var.type == BOOLEAN:
+        return isinstance(value, bool)
+    return isinstance(value, str)
+
+
+def _check_value(var: Variable, value: ScalarValue, ref: VarRef, where: Location) -> None:
+    if not _value_ok(var, value):
+        raise UserError(f"{ref} is {_a(var.type)} variable; {value!r} is not "
+                        f"{_PY_TYPES[var.type]}",
+                        where, f"write {_PY_TYPES[var.type]}")
+
+
+def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
+        tuple[Variable, ScalarValue]]:
+    entry = scenario.fmus[name]
+    values: list[tuple[Variable, ScalarValue]] = []
+    for section, table in (("parameters", entry.parameters), ("start", entry.start)):
+        for var_name, value in table.items():
+            where = scenario.where("fmus", name, section, var_name, key=True)
+            ref = VarRef(name, var_name)
+            var = model.variables.get(var_name)
+            if var is None:
+                wanted = ("parameter",) if section == "parameters" else ("input", "output")
+                raise _unknown_variable(ref, model, where, section, wanted)
+            if section == "parameters" and var.causality != "parameter":
+                fix = ("set it under start:" if var.settable_before_init
+                       else "it is calculated by the FMU and cannot be set")
+                raise UserError(f"{ref} is not a parameter (causality {var.causality})",
+                                where, fix)
+            if section == "start" and var.causality == "parameter":
+                raise UserError(f"{ref} is a parameter", where, "set it under parameters:")
+            if section == "start" and not var.settable_before_init:
+                raise UserError(f"{ref} has no start value to set (causality {var.causality}, "
+                                f"initial {var.initial or 'calculated'}): the FMU calculates it",
+                                where, "remove it; set the variables it is calculated from")
+            _check_value(var, value, ref, scenario.where("fmus", name, section, var_name))
+            values.append((var, value))
+    return values
+
+
+def _check_experiment(scenario: Scenario) -> tuple[int, int]:
+    exp = scenario.experiment
+    if not (math.isfinite(exp.start) and math.isfinite(exp.stop) and math.isfinite(exp.step)):
+        raise UserError("experiment start, stop and step must be finite numbers",
+                        scenario.where("experiment"))
+    if exp.stop <= exp.start:
+        raise UserError(f"experiment.stop = {exp.stop!r} is not after start = {exp.start!r}",
+                        scenario.where("experiment", "stop"), "choose stop > start")
+    span = exp.stop - exp.start
+    n = round(span / exp.step)
+    if n < 1 or abs(n * exp.step - span) > TIME_TOL * max(1.0, abs(span)):
+        lo = max(1, math.floor(span / exp.step))
+        raise UserError(f"stop - start = {span!r} is not a whole number of steps of "
+                        f"{exp.step!r}", scenario.where("experiment", "stop"),
+                        f"choose stop = {exp.start + lo * exp.step!r} or "
+                        f"{exp.start + (lo + 1) * exp.step!r}, or another step")
+    interval = scenario.output.interval
+    every = 1
+    if interval is not None:
+        every = round(interval / exp.step)
+        if every < 1 or abs(every * exp.step - interval) > TIME_TOL * max(1.0, interval):
+            raise UserError(f"output.interval = {interval!r} is not a multiple of the step "
+                            f"{exp.step!r}", scenario.where("output", "interval"),
+                            f"use a multiple of {exp.step!r}, e.g. "
+                            f"{max(1, round(interval / exp.step)) * exp.step!r}")
+    return n, every
+
+
+def _connections(scenario: Scenario, instances: dict[str, InstanceDef]) -> list[Connection]:
+    out: list[Connection] = []
+    seen: dict[VarRef, Connection] = {}
+    for i, text in enumerate(scenario.connections):
+        where = scenario.where("connections", i)
+        a, b, c, d = scenario.connection_parts(i)
+        for inst in (a, c):
+            if inst not in instances:
+                hint = close_matches(inst, list(instances))
+                raise UserError(f"connection {text!r}: unknown instance {inst!r}", where,
+                                (hint + " " if hint else "") + "instances: "
+                                + ", ".join(instances))
+        src, dst = VarRef(a, b), VarRef(c, d)
+        src_model, dst_model = instances[a].model, instances[c].model
+        if b not in src_model.variables:
+            raise _unknown_variable(src, src_model, where, f"connection {text!r}", ("output",))
+        if d not in dst_model.variables:
+            raise _unknown_variable(dst, dst_model, where, f"connection {text!r}", ("input",))
+        sv, dv = src_model.variables[b], dst_model.variables[d]
+        if dv.causality == "output":
+            raise UserError(f"connection {text!r} goes into {dst}, an output", where,
+                            "a connection ends at an input; inputs of "
+                            f"{c}: {', '.join(_names_of(dst_model, ['input'])) or 'none'}")
+        if dv.causality != "input":
+            raise UserError(f"connection {text!r} goes into {dst}, which is "
+                            f"{_a(dv.causality)}, not an input", where,
+                            "a connection ends at an input; set parameters under parameters:")
+        if sv.causality != "output":
+            raise UserError(f"connection {text!r} starts at {src}, which is "
+                            f"{_a(sv.causality)}, not an output", where,
+                            "a connection starts at an output; outputs of "
+                            f"{a}: {', '.join(_names_of(src_model, ['output'])) or 'none'}")
+        if dst in seen:
+            first = seen[dst]
+            raise UserError(f"input {dst} is connected twice: line {first.where.line} "
+                            f"({scenario.connections[first.index]!r}) and line "
+                            f"{where.line} ({text!r})", where,
+                            "an input takes one connection; remove one of them")
+        if STRING in (sv.type, dv.type):
+            raise UserError(f"connection {text!r}: String variables cannot be connected",
+                            where, "connect Real, Integer or Boolean variables")
+        if sv.type != dv.type:
+            raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
+                            f"{dv.type}", where, "connect variables of the same type")
+        if sv.unit != dv.unit:
+            raise UserError(f"connection {text!r}: unit mismatch, {src} is in "
+                            f"{sv.unit or 'no unit'} but {dst} is in {dv.unit or 'no unit'}",
+                            where, "connect variables with the same unit (the master does "
+                                   "not convert units)")
+        conn = Connection(src, dst, sv.type, i, where)
+        seen[dst] = conn
+        out.append(conn)
+    return out
+
+
+def _stimuli(scenario: Scenario, instances: dict[str, InstanceDef],
+             connected: dict[VarRef, Connection]) -> list[StimulusDef]:
+    out: list[StimulusDef] = []
+    for target, spec in scenario.stimuli.items():
+        where = scenario.where("stimuli", target, key=True)
+        role = f"stimulus {target!r}"
+        if "." not in target:
+            raise UserError(f"{role}: the key must be instance.input", where,
+                            "write e.g. heli.u1:")
+        inst, var_name = target.split(".", 1)
+        if inst not in instances:
+            hint = close_matches(inst, list(instances))
+            raise UserError(f"{role}: unknown instance {inst!r}", where,
+                            (hint + " " if hint else "") + "instances: " + ", ".join(instances))
+        ref = VarRef(inst, var_name)
+        model = instances[inst].model
+        var = model.variables.get(var_name)
+        if var is None:
+            raise _unknown_variable(ref, model, where, role, ("input",))
+        if var.causality != "input":
+            raise UserError(f"{role}: {ref} is {_a(var.causality)}, not an input", where,
+                            "stimuli drive inputs; inputs of " + inst + ": "
+                            + (", ".join(_names_of(model, ["input"])) or "none"))
+        if var.type == STRING:
+            raise UserError(f"{role}: {ref} is a String input", where,
+                            "stimuli drive Real, Integer and Boolean inputs")
+        if ref in connected:
+            conn = connected[ref]
+            raise UserError(f"{role}: {ref} is already connected (line {conn.where.line}: "
+                            f"{scenario.connections[conn.index]!r})", where,
+                            "an input is either connected or driven by a stimulus")
+        table = None
+        if isinstance(spec, TableStimulus):
+            try:
+                table = load_table((scenario.base_dir / spec.file).resolve(), spec.column,
+                                   spec.time_column)
+            except TableError as exc:
+                raise UserError(f"{role}: {exc.message}", scenario.where(
+                    "stimuli", target, "file"), exc.fix) from None
+        out.append(StimulusDef(ref, var, spec, table, where))
+    return out
+
+
+# ---- graph ------------------------------------------------------------------------------------
+
+
+def feedthrough_inputs(instances: Mapping[str, InstanceDef]) -> set[VarRef]:
+    return {VarRef(name, i) for name, inst in instances.items()
+            for i in inst.model.feedthrough_inputs()}
+
+
+def gauss_seidel_order(names: Sequence[str], connections: Sequence[Connection],
+                       feedthrough: set[VarRef]) -> list[str]:
+    """Kahn's algorithm over the instance graph, taking the first ready instance in listing
+    order; on a cycle, the first remaining instance none of whose inputs from remaining
+    instances is a direct-feedthrough input (else simply the first remaining one)."""
+    edges = [(c.src.instance, c.dst.instance, c.dst in feedthrough) for c in connections
+             if c.src.instance != c.dst.instance]
+    remaining = list(names)
+    order: list[str] = []
+    while remaining:
+        left = set(remaining)
+        ready = [n for n in remaining if not any(s in left and d == n for s, d, _ in edges)]
+        if not ready:
+            ready = [n for n in remaining
+                     if not any(hard and s in left and d == n for s, d, hard in edges)]
+        pick = ready[0] if ready else remaining[0]
+        order.append(pick)
+        remaining.remove(pick)
+    return order
+
+
+def find_algebraic_loop(instances: Mapping[str, InstanceDef],
+                        connections: Sequence[Connection]) -> list[VarRef] | None:
+    """A cycle in the variable graph (connections plus each FMU's input -> output direct
+    dependencies), as [v0, v1, ..., v0] starting at the source of the earliest connection
+    on it; None when there is none."""
+    succ: dict[VarRef, list[VarRef]] = {}
+    for c in connections:
+        succ.setdefault(c.src, []).append(c.dst)
+    for name, inst in instances.items():
+        for out, deps in inst.model.depends.items():
+            for dep in deps:
+                succ.setdefault(VarRef(name, dep), []).append(VarRef(name, out))
+    state: dict[VarRef, int] = {}   # 1 on the stack, 2 done
+    for c in connections:
+        if state.get(c.src):
+            continue
+        stack: list[tuple[VarRef, int]] = [(c.src, 0)]
+        path: list[VarRef] = [c.src]
+        state[c.src] = 1
+        while stack:
+            node, i = stack[-1]
+            nexts = succ.get(node, [])
+            if i >= len(nexts):
+                stack.pop()
+                path.pop()
+                state[node] = 2
+                continue
+            stack[-1] = (node, i + 1)
+            nxt = nexts[i]
+            if state.get(nxt) == 1:
+                cycle = path[path.index(nxt):]
+                return _rotate(cycle, connections)
+            if not state.get(nxt):
+                state[nxt] = 1
+                stack.append((nxt, 0))
+                path.append(nxt)
+    return None
+
+
+def _rotate(cycle: list[VarRef], connections: Sequence[Connection]) -> list[VarRef]:
+    on_cycle = {(cycle[i], cycle[(i + 1) % len(cycle)]) for i in range(len(cycle))}
+    for c in connections:
+        if (c.src, c.dst) in on_cycle:
+            i = cycle.index(c.src)
+            rotated = cycle[i:] + cycle[:i]
+            return [*rotated, rotated[0]]
+    return [*cycle, cycle[0]]  # pragma: no cover - every cycle contains a connection
+
+
+def _check_order(scenario: Scenario, names: list[str]) -> list[str] | None:
+    order = scenario.order
+    if order is None:
+        return None
+    where = scenario.where("order")
+    for i, name in enumerate(order):
+        if name not in names:
+            hint = close_matches(name, names)
+            raise UserError(f"order: unknown instance {name!r}", scenario.where("order", i),
+                            (hint + " " if hint else "") + "instances: " + ", ".join(names))
+        if order.index(name) != i:
+            raise UserError(f"order: {name!r} is listed twice", scenario.where("order", i),
+                            "list every instance exactly once")
+    missing = [n for n in names if n not in order]
+    if missing:
+        raise UserError(f"order does not list {', '.join(missing)}", where,
+                        "list every instance exactly once")
+    return list(order)
+
+
+# ---- recording ------------------------------------------------------------------------------
+
+
+def _default_record(instances: Mapping[str, InstanceDef], set_inputs: set[VarRef]
+                    ) -> list[VarRef]:
+    refs: list[VarRef] = []
+    for name, inst in instances.items():
+        for var in inst.model.variables.values():
+            ref = VarRef(name, var.name)
+            if var.type != STRING and (var.causality == "output" or ref in set_inputs):
+                refs.append(ref)
+    return refs
+
+
+def _record(scenario: Scenario, instances: Mapping[str, InstanceDef],
+            set_inputs: set[VarRef]) -> list[VarRef]:
+    wanted = scenario.output.record
+    if wanted is None:
+        return _default_record(instances, set_inputs)
+    everything = [VarRef(n, v.name) for n, inst in instances.items()
+                  for v in inst.model.variables.values()]
+    refs: list[VarRef] = []
+    for i, text in enumerate(wanted):
+        where = scenario.where("output", "record", i)
+        if any(ch in text for ch in "*?["):
+            hits = [r for r in everything if fnmatch.fnmatchcase(str(r), text)
+                    and instances[r.instance].model.variables[r.variable].type != STRING]
+            if not hits:
+                raise UserError(f"output.record: {text!r} matches no variable", where,
+                                "patterns match instance.variable, e.g. heli.*")
+        else:
+            ref = _split_ref(text, instances, where, "output.record")
+            if instances[ref.instance].model.variables[ref.variable].type == STRING:
+                raise UserError(f"output.record: {text} is a String variable", where,
+                                "record Real, Integer and Boolean variables")
+            hits = [ref]
+        refs.extend(r for r in hits if r not in refs)
+    return refs
+
+
+def build_system(scenario: Scenario) -> System:
+    """Check the scenario against its FMUs and derive everything a run needs."""
+    n_steps, every = _check_experiment(scenario)
+    cache: dict[Path, FmuModel] = {}
+    instances: dict[str, InstanceDef] = {}
+    for name, entry in scenario.fmus.items():
+        model = _load_model(scenario, name, cache)
+        instances[name] = InstanceDef(name, model, _instance_values(scenario, name, model),
+                                      entry.step_multiple, scenario.where("fmus", name,
+                                                                          key=True))
+    connections = _connections(scenario, instances)
+    connected = {c.dst: c for c in connections}
+    stimuli = _stimuli(scenario, instances, connected)
+    loop = find_algebraic_loop(instances, connections)
+    if loop is not None:
+        first = next(c for c in connections if c.src == loop[0] and c.dst == loop[1])
+        raise UserError("algebraic loop: " + " -> ".join(str(v) for v in loop)
+                        + " (each input on it passes straight through to an output)",
+                        first.where, "break the loop: remove a connection, or put an FMU "
+                                     "without direct feedthrough into it")
+    names = list(instances)
+    order = _check_order(scenario, names) or gauss_seidel_order(
+        names, connections, feedthrough_inputs(instances))
+    inputs_set: dict[VarRef, Connection | StimulusDef] = {**connected}
+    inputs_set.update({s.target: s for s in stimuli})
+    record = _record(scenario, instances, set(inputs_set))
+    exp = scenario.experiment
+    return System(scenario=scenario, instances=instances, connections=connections,
+                  stimuli=stimuli, order=order, record=record, start=exp.start, stop=exp.stop,
+                  step=exp.step, n_steps=n_steps, record_every=every,
+                  tolerance=exp.tolerance, algorithm=scenario.algorithm,
+                  inputs_set=inputs_set)
+
+
+# ---- live instances ---------------------------------------------------------------------------
+
+
+class Instances:
+    """The instantiated FMUs of a system, kept alive across runs (fmi2Reset in between).
+
+    Use as a context manager, or call close(). Files are extracted once per FMU file (once per
+    instance for FMUs that can be instantiated only once per process)."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.slaves: dict[str, Slave] = {}
+        self._folders: list[Path] = []
+        self.runs = 0
+        shared: dict[Path, Path] = {}
+        try:
+            for name, inst in system.instances.items():
+                model = inst.model
+                if model.once_per_process or model.path not in shared:
+                    folder = extract(model)
+                    self._folders.append(folder)
+                    shared.setdefault(model.path, folder)
+                else:
+                    folder = shared[model.path]
+                self.slaves[name] = Slave(model, name, folder)
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> Instances:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    def prepare_run(self) -> None:
+        """Bring every instance back to the instantiated state (fmi2Reset after a run)."""
+        if self.runs:
+            for slave in self.slaves.values():
+                slave.reset()
+        self.runs += 1
+
+    def terminate(self, time: float) -> list[FmuFailure]:
+        """fmi2Terminate on every instance that allows it; failures are returned."""
+        problems: list[FmuFailure] = []
+        for slave in self.slaves.values():
+            try:
+                slave.terminate(time)
+            except FmuFailure as failure:
+                problems.append(failure)
+        return problems
+
+    def close(self) -> None:
+        for slave in self.slaves.values():
+            slave.free()
+        self.slaves.clear()
+        for folder in self._folders:
+            remove_extracted(folder)
+        self._folders.clear()

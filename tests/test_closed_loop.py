@@ -1,0 +1,105 @@
+"""The nominal closed loop of the rig -- Helicopter + SensorNoise + Controller co-simulated by
+the orchestrator from scenarios/closed_loop.yaml -- meets the controller's targets, and stays
+stable with the corrected plant, the counterweight at both ends and a Jacobi master."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from orchestrate import metrics, run_scenario, scenario_from_dict
+
+ROOT = Path(__file__).resolve().parent.parent
+THETA_STEPS = ((15.0, 0.0, -0.5), (30.0, -0.5, 0.0), (45.0, 0.0, -0.5))
+PHI_STEP = (5.0, 0.0, 0.5)
+
+
+def _scenario(fmus: dict[str, Path], tmp: Path, **changes: Any) -> dict[str, Any]:
+    data = yaml.safe_load((ROOT / "scenarios" / "closed_loop.yaml").read_text())
+    data = copy.deepcopy(data)
+    for entry in data["fmus"].values():
+        entry["path"] = str(fmus[Path(entry["path"]).stem])
+    for dotted, value in changes.items():
+        target = data
+        *keys, last = dotted.split("/")
+        for key in keys:
+            target = target.setdefault(key, {})
+        target[last] = value
+    data.setdefault("output", {})["dir"] = str(tmp)
+    return data
+
+
+def _run(fmus: dict[str, Path], tmp: Path, **changes: Any) -> np.ndarray:
+    if "Controller" not in fmus:
+        pytest.skip("Controller.fmu is not part of this build")
+    result = run_scenario(scenario_from_dict(_scenario(fmus, tmp, **changes), name="cl"),
+                          plot=False)
+    assert result.ok, result.failure
+    return result.data
+
+
+@pytest.fixture(scope="module")
+def nominal(fmus: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> np.ndarray:
+    return _run(fmus, tmp_path_factory.mktemp("nominal"))
+
+
+def test_theta_steps_meet_the_targets(nominal: np.ndarray) -> None:
+    t, theta = nominal["time"], nominal["heli.theta"]
+    for time, before, after in THETA_STEPS:
+        step = metrics.step_response(t, theta, time, before, after, end=time + 15.0)
+        assert step.rise_time <= 1.0, step
+        assert step.overshoot <= 5.0, step
+        assert step.settling_time <= 2.5, step
+        reference = np.full_like(t, after)
+        assert metrics.rms_error(t, theta, reference, time + 10.0, time + 15.0) <= 1e-3
+
+
+def test_phi_step_meets_the_targets_and_theta_steps_barely_disturb_phi(
+        nominal: np.ndarray) -> None:
+    t, phi = nominal["time"], nominal["heli.phi"]
+    time, before, after = PHI_STEP
+    step = metrics.step_response(t, phi, time, before, after, end=15.0)
+    assert step.rise_time <= 2.0 and step.overshoot <= 5.0 and step.settling_time <= 3.5, step
+    assert metrics.peak_deviation(t, phi, 15.0, 60.0, after) <= 5e-3
+
+
+def test_theta_stays_in_the_rig_range_and_voltages_in_their_limits(nominal: np.ndarray) -> None:
+    theta = nominal["heli.theta"]
+    assert theta.min() >= -0.98 and theta.max() <= 0.9
+    assert nominal["ctrl.u1"].min() >= 0.0 and nominal["ctrl.u1"].max() <= 10.0
+    assert nominal["ctrl.u2"].min() >= -10.0 and nominal["ctrl.u2"].max() <= 0.0
+
+
+def test_no_kick_at_start(nominal: np.ndarray) -> None:
+    """The rig starts at rest at its reference: before the first reference step the arm
+    moves only by the measurement noise's effect (well under a milliradian)."""
+    early = nominal["time"] < 5.0
+    assert np.max(np.abs(nominal["heli.theta"][early])) < 2e-3
+    assert np.max(np.abs(nominal["heli.phi"][early])) < 2e-3
+    u1 = nominal["ctrl.u1"]
+    assert abs(u1[0] - 2.7926) < 0.01          # the hover voltage from the first output
+
+
+def _tracks(data: np.ndarray, tolerance: float) -> None:
+    t, theta = data["time"], data["heli.theta"]
+    for time, _, after in THETA_STEPS:
+        window = (t >= time + 10.0) & (t < time + 15.0)
+        assert np.max(np.abs(theta[window] - after)) < tolerance
+    assert np.all(np.isfinite(theta)) and theta.min() >= -0.98 and theta.max() <= 0.9
+
+
+@pytest.mark.parametrize("changes", [
+    {"fmus/heli/parameters/corrected": True},
+    {"fmus/heli/parameters/l_w": 0.0705},
+    {"fmus/heli/parameters/l_w": 0.119},
+    {"algorithm": "jacobi"},
+], ids=["plant corrected", "l_w 0.0705", "l_w 0.119", "jacobi"])
+def test_loop_stays_stable_under_plant_and_master_changes(
+        fmus: dict[str, Path], tmp_path: Path, changes: dict[str, Any]) -> None:
+    data = _run(fmus, tmp_path, **changes)
+    _tracks(data, tolerance=5e-3)
