@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import logging
 import sys
 from collections.abc import Iterator, Sequence
@@ -26,6 +27,15 @@ from orchestrate.errors import Location, UserError
 
 LEVELS = {"error": logging.ERROR, "warning": logging.WARNING, "info": logging.INFO,
           "debug": logging.DEBUG}
+
+# Commands that live in their own module: name -> (module, help). Each module defines
+# add_arguments(parser) and command(args) -> exit status, and keeps its module-level imports
+# light (the parser is built for every command).
+COMMAND_MODULES = {
+    "validate": ("orchestrate.validate", "run a scenario and compare it with its reference"),
+    "sweep": ("orchestrate.sweep", "run a parameter or Monte-Carlo sweep on dask"),
+    "export-ssp": ("orchestrate.ssp", "write a scenario as an SSP 1.0 package"),
+}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -49,6 +59,16 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("csv", type=Path, help="a result CSV written by 'orchestrate run'")
     plot.add_argument("--out", type=Path, metavar="PNG",
                       help="PNG to write (default: next to the CSV)")
+    for name, (module, help_text) in COMMAND_MODULES.items():
+        try:
+            imported = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+            continue
+        command = sub.add_parser(name, help=help_text, description=imported.__doc__)
+        imported.add_arguments(command)
+        command.set_defaults(handler=imported.command)
     return parser
 
 
@@ -109,7 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands = {"run": _run, "info": _info, "plot": _plot}
     try:
-        return commands[args.command](args)
+        return commands[args.command](args) if args.command in commands else args.handler(args)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
