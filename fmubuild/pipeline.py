@@ -47,23 +47,24 @@ def _snake(name: str) -> str:
     return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
 
 
-def _components(iface: ModelInterface) -> list[Path]:
+def _components(iface: ModelInterface, source_dir: Path) -> list[Path]:
     """Source folders of the FMU: the framework, shared components, the model's own folder."""
     build = tomllib.loads(iface.source.read_text(encoding="utf-8")).get("build", {})
     folders = [FRAMEWORK, *build.get("uses", []), build.get("directory", _snake(iface.name))]
-    paths = [SOURCE_DIR / f for f in folders]
+    paths = [source_dir / f for f in folders]
     for path in paths:
         if not path.is_dir():
             raise BuildError(f"{iface.source}: [build] names {path.name!r}, but {path} is missing")
     return paths
 
 
-def stage_sources(iface: ModelInterface, sources: Path) -> list[str]:
+def stage_sources(iface: ModelInterface, sources: Path,
+                  source_dir: Path = SOURCE_DIR) -> list[str]:
     """Copy the FMU's C sources flat into sources/ with the generated variable files;
     return the names of the .c files (the modelDescription's <SourceFiles>)."""
     sources.mkdir(parents=True, exist_ok=True)
     seen: dict[str, Path] = {}
-    for folder in _components(iface):
+    for folder in _components(iface, source_dir):
         for path in sorted(folder.glob("*.[ch]")):
             if path.name in seen:
                 raise BuildError(f"{path} and {seen[path.name]} have the same name; the source "
@@ -76,13 +77,15 @@ def stage_sources(iface: ModelInterface, sources: Path) -> list[str]:
 
 
 def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, WIN64),
-              required: tuple[Target, ...] = (LINUX64,)) -> BuildResult:
-    """Build out_dir/<name>.fmu with a binary for every target whose compiler is present."""
-    iface = load_interface(INTERFACE_DIR / f"{name}.toml")
+              required: tuple[Target, ...] = (LINUX64,), *,
+              interface_dir: Path = INTERFACE_DIR, source_dir: Path = SOURCE_DIR) -> BuildResult:
+    """Build out_dir/<name>.fmu with a binary for every target whose compiler is present
+    (from the project's interface tables and sources, or from copies elsewhere)."""
+    iface = load_interface(interface_dir / f"{name}.toml")
     staging = out_dir / ".staging" / name
     if staging.exists():
         shutil.rmtree(staging)
-    source_files = stage_sources(iface, staging / "sources")
+    source_files = stage_sources(iface, staging / "sources", source_dir)
     (staging / "modelDescription.xml").write_bytes(model_description_xml(iface, source_files))
     headers = fmi_headers()
     built: list[str] = []

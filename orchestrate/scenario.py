@@ -112,6 +112,39 @@ class Output(_Strict):
                                          "(true/false)")
 
 
+class Tolerance(_Strict):
+    abs: float = Field(0.0, ge=0, description="absolute tolerance in the signal's unit")
+    rel: float = Field(0.0, ge=0, description="relative tolerance: |y - ref| <= abs + "
+                                              "rel * |ref| at every reference point")
+
+
+class Tube(_Strict):
+    num: int | None = Field(None, ge=2, description="samples of the band (fmpy's "
+                                                    "validate_signal; default: as many as "
+                                                    "the reference has, so no peak is "
+                                                    "lost to resampling)")
+    dx: int = Field(20, ge=1, description="horizontal half-width of the band in samples")
+    dy: float = Field(0.1, gt=0, description="vertical width of the band as a fraction of "
+                                             "the reference's range")
+
+
+class Validation(_Strict):
+    reference: str = Field(description="reference CSV in the cross-check layout (time "
+                                       "first), relative to the scenario file")
+    instance: str | None = Field(None, description="instance whose variables the reference "
+                                                   "columns name (columns already named "
+                                                   "'instance.variable' need none)")
+    signals: list[str] | None = Field(None, description="reference columns to compare "
+                                                        "(default: all but time)")
+    tolerance: Tolerance = Field(Tolerance.model_validate({"abs": 1e-6, "rel": 1e-6}),
+                                 description="{abs, rel} for every signal")
+    tolerances: dict[str, Tolerance] = Field(default_factory=dict,
+                                             description="per-signal {abs, rel} overrides")
+    tube: Tube | None = Field(Tube.model_validate({}),
+                              description="the cross-check tube test {num, dx, dy}; null to "
+                                          "skip it")
+
+
 class ConstantStimulus(_Strict):
     type: Literal["constant"]
     value: float = Field(description="the value (a number)")
@@ -197,6 +230,10 @@ class Scenario(_Strict):
                                           "{type: constant|step|ramp|square|sine|table, ...}")
     output: Output = Field(Output.model_validate({}),
                            description="{dir, interval, record, plot}")
+    validation: Validation | None = Field(None, description="{reference, instance, signals, "
+                                                            "tolerance, tolerances, tube}: "
+                                                            "what 'orchestrate validate' "
+                                                            "compares with")
 
     _source: Source | None = PrivateAttr(default=None)
 

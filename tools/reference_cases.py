@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 
 Inputs = Callable[[float], tuple[float, float]]
 
-HOVER_U1, HOVER_U2 = 2.7926, -3.9833   # hover voltages at theta = 0, report as printed
+HANGING = -2.2293      # the stable equilibrium of the printed reading [rad]
+U1_SWING, U2_SWING = 2.0, -2.854   # R2's push cancels R1's reaction torque on the axle
 
 
 def _steps(*changes: tuple[float, float, float]) -> Inputs:
@@ -28,7 +29,7 @@ def _steps(*changes: tuple[float, float, float]) -> Inputs:
 
 
 def _sines(t: float) -> tuple[float, float]:
-    return (HOVER_U1 + 0.8 * math.sin(2.0 * t), HOVER_U2 + 2.0 * math.sin(1.3 * t + 0.4))
+    return (U1_SWING + 0.5 * math.sin(2.0 * t), U2_SWING + 0.8 * math.sin(1.3 * t + 0.4))
 
 
 @dataclass(frozen=True)
@@ -47,31 +48,35 @@ class ReferenceCase:
     rel_tol: float = 1e-6
 
 
+# The cases stay on the hanging side of the pivot, where the arm swings instead of looping
+# over the top (the model has no stops); together they cover rotor spin-up, thrust and
+# reaction torques, the azimuth coupling and both readings of the report.
 CASES: tuple[ReferenceCase, ...] = (
     ReferenceCase("helicopter_free_motion",
-                  "rotors off; the arm swings and the axle turns from a moving start",
-                  _steps(), start={"theta": 0.4, "dphi": 0.8, "dtheta": -0.5}),
+                  "rotors off; the arm swings about the hanging equilibrium, the axle turns",
+                  _steps(), start={"theta": -1.0, "dphi": 0.8, "dtheta": -0.5}),
     ReferenceCase("helicopter_voltage_steps",
-                  "voltage steps on both motors from rest",
-                  _steps((0.0, 1.0, 0.0), (1.0, 4.0, -2.0), (2.5, 2.5, -6.0), (6.0, 2.9, -3.0)),
-                  start={"theta": -0.3}),
+                  "voltage steps on both motors from rest at the hanging equilibrium",
+                  _steps((0.0, 1.5, -2.0), (3.0, 2.5, -3.0), (6.0, 1.0, -1.5)),
+                  start={"theta": HANGING}),
     ReferenceCase("helicopter_sine_voltages",
-                  "sinusoidal voltages about the hover voltages, sampled and held every 0.01 s",
-                  _sines, start={"omega1": HOVER_U1 / 0.01, "omega2": HOVER_U2 / 0.0139}),
+                  "sinusoidal voltages about 2 V / -2.854 V, sampled and held every 0.01 s",
+                  _sines, start={"theta": HANGING, "omega1": U1_SWING / 0.01,
+                                 "omega2": U2_SWING / 0.0139}),
     ReferenceCase("helicopter_lw_min",
                   "counterweight at the near end of its range, l_w = 0.0705 m",
-                  _steps((0.0, 3.0, -1.0), (4.0, 2.0, -4.0)), parameters={"l_w": 0.0705},
-                  start={"theta": 0.2, "omega1": 200.0}),
+                  _steps((0.0, 2.2, -2.5), (4.0, 1.2, -3.5)), parameters={"l_w": 0.0705},
+                  start={"theta": -2.0, "omega1": 150.0}),
     ReferenceCase("helicopter_lw_max",
                   "counterweight at the far end of its range, l_w = 0.119 m",
-                  _steps((0.0, 3.5, -4.0), (5.0, 2.5, -2.0)), parameters={"l_w": 0.119},
-                  start={"theta": -0.6, "omega2": -100.0}),
+                  _steps((0.0, 2.5, -3.5), (5.0, 1.5, -2.0)), parameters={"l_w": 0.119},
+                  start={"theta": -2.4, "omega2": -100.0}),
     ReferenceCase("helicopter_corrected_steps",
                   "both errata corrected (corrected = true), voltage steps",
-                  _steps((0.0, 2.0, -3.0), (1.5, 3.0, -5.0), (5.0, 2.66, -3.79)),
-                  parameters={"corrected": True}, start={"theta": 0.1, "dphi": 0.2}),
+                  _steps((0.0, 1.8, -2.5), (2.0, 2.6, -3.2), (5.0, 1.2, -2.0)),
+                  parameters={"corrected": True}, start={"theta": -2.2767, "dphi": 0.2}),
     ReferenceCase("helicopter_corrected_free_motion",
                   "both errata corrected, rotors off, from a moving start",
                   _steps(), parameters={"corrected": True},
-                  start={"theta": 0.8, "dphi": -1.0, "dtheta": 0.3}),
+                  start={"theta": -1.2, "dphi": -1.0, "dtheta": 0.3}),
 )
