@@ -103,13 +103,20 @@ def test_python_dash_m_and_main(tmp_path: Path, helicopter_fmu: Path) -> None:
         tmp_path / "main" / "tiny.csv").read_bytes()
 
 
-@pytest.mark.skipif(shutil.which("orchestrate") is None, reason="package not installed "
-                    "(pip install -e .) so there is no orchestrate command")
-def test_installed_command(tmp_path: Path, helicopter_fmu: Path) -> None:  # pragma: no cover
+# the console script pip installs next to the interpreter (bin/ of a venv), else on PATH
+_COMMAND = (str(Path(sys.executable).with_name("orchestrate"))
+            if Path(sys.executable).with_name("orchestrate").is_file()
+            else shutil.which("orchestrate"))
+
+
+@pytest.mark.skipif(_COMMAND is None, reason="package not installed (pip install -e .) so "
+                    "there is no orchestrate command")
+def test_installed_command(tmp_path: Path, helicopter_fmu: Path) -> None:
     path = helpers.write_scenario(tmp_path, {
         "fmus": {"heli": {"path": str(helicopter_fmu)}},
         "experiment": {"stop": 0.1, "step": 0.01}}, "tiny")
-    proc = subprocess.run(["orchestrate", "run", str(path), "--out", str(tmp_path / "o")],
+    assert _COMMAND is not None
+    proc = subprocess.run([_COMMAND, "run", str(path), "--out", str(tmp_path / "o")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
 
