@@ -105,61 +105,42 @@ static fmi2Status after_set(FmuInstance *inst, int parameters_changed)
     return fmi2OK;
 }
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[])
+/* The getters of the three types differ only in the element type. */
+static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                             void *value, FmuType type, size_t size, const char *function)
 {
     size_t i;
-    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetReal");
-    if (inst == NULL || !arrays_ok(inst, "fmi2GetReal", nvr, vr, value)) {
+    FmuInstance *inst = fmu_enter(c, MASK_Get, function);
+    if (inst == NULL || !arrays_ok(inst, function, nvr, vr, value)) {
         return fmi2Error;
     }
     fmu_update_calculated(inst);
     for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_REAL, "fmi2GetReal");
+        const FmuVariable *var = lookup(inst, vr[i], type, function);
         if (var == NULL) {
             return fmi2Error;
         }
-        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Real));
+        memcpy((char *)value + i * size, value_address(inst, var), size);
     }
     return fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[])
+{
+    return get_values(c, vr, nvr, value, FMU_REAL, sizeof(fmi2Real), "fmi2GetReal");
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[])
 {
-    size_t i;
-    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetInteger");
-    if (inst == NULL || !arrays_ok(inst, "fmi2GetInteger", nvr, vr, value)) {
-        return fmi2Error;
-    }
-    fmu_update_calculated(inst);
-    for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_INTEGER, "fmi2GetInteger");
-        if (var == NULL) {
-            return fmi2Error;
-        }
-        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Integer));
-    }
-    return fmi2OK;
+    return get_values(c, vr, nvr, value, FMU_INTEGER, sizeof(fmi2Integer), "fmi2GetInteger");
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[])
 {
-    size_t i;
-    FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetBoolean");
-    if (inst == NULL || !arrays_ok(inst, "fmi2GetBoolean", nvr, vr, value)) {
-        return fmi2Error;
-    }
-    fmu_update_calculated(inst);
-    for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_BOOLEAN, "fmi2GetBoolean");
-        if (var == NULL) {
-            return fmi2Error;
-        }
-        memcpy(&value[i], value_address(inst, var), sizeof(fmi2Boolean));
-    }
-    return fmi2OK;
+    return get_values(c, vr, nvr, value, FMU_BOOLEAN, sizeof(fmi2Boolean), "fmi2GetBoolean");
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -176,70 +157,85 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return fmi2OK;
 }
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[])
+/* Check one value for its variable and convert it to the stored form; 0 rejects it (after
+   logging why). */
+typedef int (*Accept)(FmuInstance *inst, const FmuVariable *var, const void *in, void *out);
+
+static int accept_real(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+{
+    fmi2Real value;
+    memcpy(&value, in, sizeof(value));
+    if (!real_allowed(inst, var, value)) {
+        return 0;
+    }
+    memcpy(out, &value, sizeof(value));
+    return 1;
+}
+
+static int accept_integer(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+{
+    fmi2Integer value;
+    memcpy(&value, in, sizeof(value));
+    if ((var->has_min && value < var->min) || (var->has_max && value > var->max)) {
+        fmu_error(inst, "fmi2SetInteger: %s = %d is outside its range [%g, %g]", var->name,
+                  (int)value, var->min, var->max);
+        return 0;
+    }
+    memcpy(out, &value, sizeof(value));
+    return 1;
+}
+
+static int accept_boolean(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+{
+    fmi2Boolean value;
+    (void)inst;
+    (void)var;
+    memcpy(&value, in, sizeof(value));
+    value = value ? fmi2True : fmi2False;
+    memcpy(out, &value, sizeof(value));
+    return 1;
+}
+
+static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                             const void *value, FmuType type, size_t size, Accept accept,
+                             const char *function)
 {
     size_t i;
     int parameters = 0;
-    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetReal");
-    if (inst == NULL || !arrays_ok(inst, "fmi2SetReal", nvr, vr, value)) {
+    FmuInstance *inst = fmu_enter(c, MASK_Set, function);
+    if (inst == NULL || !arrays_ok(inst, function, nvr, vr, value)) {
         return fmi2Error;
     }
     for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_REAL, "fmi2SetReal");
-        if (var == NULL || !settable(inst, var, "fmi2SetReal") ||
-            !real_allowed(inst, var, value[i])) {
+        const FmuVariable *var = lookup(inst, vr[i], type, function);
+        if (var == NULL || !settable(inst, var, function) ||
+            !accept(inst, var, (const char *)value + i * size, value_address(inst, var))) {
             return fmi2Error;
         }
-        memcpy(value_address(inst, var), &value[i], sizeof(fmi2Real));
         parameters |= var->causality == FMU_PARAMETER;
     }
     return after_set(inst, parameters);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[])
+{
+    return set_values(c, vr, nvr, value, FMU_REAL, sizeof(fmi2Real), accept_real,
+                      "fmi2SetReal");
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    size_t i;
-    int parameters = 0;
-    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetInteger");
-    if (inst == NULL || !arrays_ok(inst, "fmi2SetInteger", nvr, vr, value)) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_INTEGER, "fmi2SetInteger");
-        if (var == NULL || !settable(inst, var, "fmi2SetInteger")) {
-            return fmi2Error;
-        }
-        if ((var->has_min && value[i] < var->min) || (var->has_max && value[i] > var->max)) {
-            return fmu_error(inst, "fmi2SetInteger: %s = %d is outside its range [%g, %g]",
-                             var->name, (int)value[i], var->min, var->max);
-        }
-        memcpy(value_address(inst, var), &value[i], sizeof(fmi2Integer));
-        parameters |= var->causality == FMU_PARAMETER;
-    }
-    return after_set(inst, parameters);
+    return set_values(c, vr, nvr, value, FMU_INTEGER, sizeof(fmi2Integer), accept_integer,
+                      "fmi2SetInteger");
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
-    size_t i;
-    int parameters = 0;
-    FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetBoolean");
-    if (inst == NULL || !arrays_ok(inst, "fmi2SetBoolean", nvr, vr, value)) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nvr; i++) {
-        const FmuVariable *var = lookup(inst, vr[i], FMU_BOOLEAN, "fmi2SetBoolean");
-        fmi2Boolean normalised = value[i] ? fmi2True : fmi2False;
-        if (var == NULL || !settable(inst, var, "fmi2SetBoolean")) {
-            return fmi2Error;
-        }
-        memcpy(value_address(inst, var), &normalised, sizeof(fmi2Boolean));
-        parameters |= var->causality == FMU_PARAMETER;
-    }
-    return after_set(inst, parameters);
+    return set_values(c, vr, nvr, value, FMU_BOOLEAN, sizeof(fmi2Boolean), accept_boolean,
+                      "fmi2SetBoolean");
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
