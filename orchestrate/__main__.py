@@ -45,7 +45,8 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario (see docs/scenario.md)",
                          description="Run a scenario; results go to results/<scenario>/ "
                                      "unless output.dir or --out says otherwise.")
-    run.add_argument("scenario", type=Path, help="scenario YAML file")
+    run.add_argument("scenario", type=Path,
+                     help="scenario YAML file, or an SSP package (.ssp) from export-ssp")
     run.add_argument("--out", type=Path, metavar="DIR",
                      help="folder for the results (overrides output.dir)")
     run.add_argument("--log-level", choices=list(LEVELS), default="warning",

@@ -562,8 +562,12 @@ def check_connection_syntax(scenario: Scenario) -> None:
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file."""
+    """Read and validate a scenario file (an .ssp package: orchestrate.ssp.load_ssp)."""
     file = Path(path)
+    if file.suffix.lower() == ".ssp":
+        from orchestrate.ssp import load_ssp
+
+        return load_ssp(file)
     try:
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError:
