@@ -7,14 +7,17 @@ Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
   then each instance's region that its fmi2Get<T> fills in one call (connection sources and
   recorded variables), then one slot per stimulus;
 * input bus: each instance's region that its fmi2Set<T> sends in one call (inputs set by the
-  master), gathered from the output bus with one ``ndarray.take`` (connection sources and
-  stimulus slots alike).
+  master), gathered from the output bus (connection sources and stimulus slots alike).
+
+Per kind the output bus and the input bus are the two halves of one array (``Plan.whole``),
+so that one copy of it records a row (see recorder.py); ``Plan.c_buses`` are ctypes views
+of the buses through which the step loops copy single values (algorithms.py).
 """
 
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,12 +34,10 @@ TYPES = (REAL, INTEGER, BOOLEAN)
 _CTYPES: dict[str, type[ctypes.c_double] | type[ctypes.c_int]] = {
     REAL: ctypes.c_double, INTEGER: ctypes.c_int, BOOLEAN: ctypes.c_int}
 
-# hot-loop tuples (plain tuples: unpacking them is the cheapest access in CPython)
+# prepared calls (plain tuples; algorithms.compile_loop binds their parts to local names)
 SetCall = tuple[Callable[..., object], NDArray[np.intp], NDArray[np.generic], RawFunction,
                 ctypes.Array[ctypes.c_uint], ctypes.c_size_t, ctypes.c_void_p, str]
 GetCall = tuple[RawFunction, ctypes.Array[ctypes.c_uint], ctypes.c_size_t, ctypes.c_void_p, str]
-HotInstance = tuple[int, int, tuple[SetCall, ...], RawFunction, ctypes.c_void_p,
-                    ctypes.c_double, tuple[GetCall, ...], int]
 StimulusRows = tuple[tuple[Callable[..., object], NDArray[np.generic]], ...]
 
 
@@ -54,10 +55,8 @@ class InstancePlan:
     multiple: int
     h: ctypes.c_double
     k_last_full: int     # last macro index k whose step of `multiple` ends by the stop time
-
-    def hot(self) -> HotInstance:
-        return (self.index, self.multiple, self.sets, self.slave.raw.do_step,
-                self.slave.component, self.h, self.gets, self.k_last_full)
+    # per set call: (bus kind, first slot in the input bus, output-bus slot of each value)
+    set_slots: tuple[tuple[str, int, tuple[int, ...]], ...] = ()
 
 
 @dataclass
@@ -70,6 +69,34 @@ class Plan:
     stimulus_views: dict[str, NDArray[np.generic]]
     recorder: Recorder
     t: ctypes.c_double = field(default_factory=ctypes.c_double)
+    whole: dict[str, NDArray[np.generic]] = field(default_factory=dict)  # kind -> [out | in]
+    c_buses: dict[tuple[str, str], ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
+                  ] = field(default_factory=dict)
+    stimulus_slots: dict[str, list[int]] = field(default_factory=dict)  # kind -> out slots
+
+    def stimulus_columns(self, times: NDArray[np.float64]) -> list[list[float] | list[int]]:
+        """Per stimulus (Real ones first, then Integer/Boolean, each in slot order) its
+        values at the given times as a list, typed as its bus holds them."""
+        columns: list[list[float] | list[int]] = []
+        for kind, stims in self.stimuli.items():
+            dtype = self.buses[(PRE, kind)].dtype
+            for s in stims:
+                values = evaluate(s.spec, times, s.table)
+                if s.variable.type == INTEGER:
+                    values = np.rint(values)
+                elif s.variable.type == BOOLEAN:
+                    values = values != 0
+                columns.append(np.asarray(values).astype(dtype).tolist())
+        return columns
+
+    def row_times(self) -> NDArray[np.float64]:
+        """The time of each row of a complete run."""
+        system = self.system
+        rows = self.recorder.capacity
+        k = np.minimum(np.arange(rows) * system.record_every, system.n_steps)
+        times = system.start + k * system.step
+        times[-1] = system.time(system.n_steps)
+        return times
 
     def stimulus_rows(self, times: NDArray[np.float64]) -> StimulusRows:
         """Stimulus values at the given times, ready for set_stimuli: per bus kind the
@@ -215,14 +242,34 @@ def n_rows(system: System) -> int:
     return -(-system.n_steps // system.record_every) + 1
 
 
+def _set_slots(system: System, lay: _Layout, name: str
+               ) -> tuple[tuple[str, int, tuple[int, ...]], ...]:
+    slots: list[tuple[str, int, tuple[int, ...]]] = []
+    for kind in TYPES:
+        refs = [VarRef(name, v.name) for v in lay.sets[name][kind]]
+        if refs:
+            slots.append((_bus(kind), lay.in_slot[refs[0]],
+                          tuple(_source_slot(system, lay, r) for r in refs)))
+    return tuple(slots)
+
+
 def build_plan(system: System, live: Instances) -> Plan:
     lay = _layout(system)
-    buses: dict[tuple[str, str], NDArray[np.generic]] = {
-        (PRE, "real"): np.zeros(lay.out_size["real"], dtype=np.float64),
-        (PRE, "int"): np.zeros(max(lay.out_size["int"], 1), dtype=np.int32),
-        (POST, "real"): np.zeros(max(lay.in_size["real"], 1), dtype=np.float64),
-        (POST, "int"): np.zeros(max(lay.in_size["int"], 1), dtype=np.int32),
-    }
+    sizes = {"real": (lay.out_size["real"], max(lay.in_size["real"], 1)),
+             "int": (max(lay.out_size["int"], 1), max(lay.in_size["int"], 1))}
+    whole: dict[str, NDArray[np.generic]] = {
+        "real": np.zeros(sum(sizes["real"]), dtype=np.float64),
+        "int": np.zeros(sum(sizes["int"]), dtype=np.int32)}
+    buses: dict[tuple[str, str], NDArray[np.generic]] = {}
+    c_buses: dict[tuple[str, str], ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
+                  ] = {}
+    for kind, (n_out, n_in) in sizes.items():
+        buses[(PRE, kind)] = whole[kind][:n_out]
+        buses[(POST, kind)] = whole[kind][n_out:]
+        ctype = ctypes.c_double if kind == "real" else ctypes.c_int
+        memory = memoryview(whole[kind])  # type: ignore[arg-type]  # ctypes views share it
+        c_buses[(PRE, kind)] = (ctype * n_out).from_buffer(memory)
+        c_buses[(POST, kind)] = (ctype * n_in).from_buffer(memory, n_out * memory.itemsize)
     for ref, slot in lay.out_slot.items():
         var = system.variable(ref)
         buses[(PRE, _bus(var.type))][slot] = _start(var)
@@ -237,7 +284,8 @@ def build_plan(system: System, live: Instances) -> Plan:
             index=index, name=name, slave=slave,
             sets=_set_calls(system, lay, name, slave, buses),
             gets=_get_calls(lay, name, slave, buses), multiple=n,
-            h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n)
+            h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n,
+            set_slots=_set_slots(system, lay, name))
     stimuli: dict[str, list[StimulusDef]] = {"real": [], "int": []}
     for s in sorted(system.stimuli, key=lambda s: lay.stim_slot[s.target]):
         stimuli[_bus(s.variable.type)].append(s)
@@ -249,7 +297,9 @@ def build_plan(system: System, live: Instances) -> Plan:
     recorder = Recorder(_columns(system, lay), n_rows(system), buses)
     return Plan(system=system, instances=list(plans.values()),
                 order=[plans[n] for n in system.order], buses=buses, stimuli=stimuli,
-                stimulus_views=views, recorder=recorder)
+                stimulus_views=views, recorder=recorder, whole=whole, c_buses=c_buses,
+                stimulus_slots={kind: [lay.stim_slot[s.target] for s in stims]
+                                for kind, stims in stimuli.items()})
 
 
 # ---- initialisation ------------------------------------------------------------------------------
@@ -294,10 +344,6 @@ def initialize(plan: Plan, values: dict[str, list[tuple[Variable, ScalarValue]]]
 
 def failure_of(plan: Plan, index: int, function: str, status: int, t: float) -> FmuFailure:
     return plan.instances[index].slave.failure(function, status, t)
-
-
-def hot_instances(plan: Plan, ordered: Sequence[InstancePlan]) -> tuple[HotInstance, ...]:
-    return tuple(inst.hot() for inst in ordered)
 
 
 def result_columns(system: System) -> list[Column]:

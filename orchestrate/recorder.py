@@ -1,18 +1,22 @@
-"""Results: a preallocated numpy structured array filled at output points, and the CSV in
-the FMI cross-check layout (header ``"time","inst.var",...``; time first; values with full
-precision: the shortest repr that reads back to the same double; Booleans as 0/1).
+"""Results: rows recorded as copies of the value buses, turned into a numpy structured array
+at the end, and the CSV in the FMI cross-check layout (header ``"time","inst.var",...``; time
+first; values with full precision: the shortest repr that reads back to the same double;
+Booleans as 0/1).
 
-A row at time t_k holds the outputs at t_k (copied from the output bus before the step from
-t_k) and the inputs the master set for the step from t_k (copied from the input bus after
-it set them): each input value holds over [t_k, t_k+1). The fields of the structured array
-are laid out grouped by type and by those two moments, so that a row is written with one
-``ndarray.take`` per group straight into the array, without per-value Python objects.
+A row at time t_k holds the outputs at t_k (the output bus before the step from t_k) and the
+inputs the master set for the step from t_k (the input bus after it set them): each input
+value holds over [t_k, t_k+1). The recorder keeps, per bus kind (Real; Integer and Boolean),
+one 2-D array ``snapshots`` whose row r holds the output bus of row r followed by the input
+bus of row r - 1. When the output bus and the input bus are the two halves of one array
+(plan.py allocates them so) and every communication point is recorded, the state at the end
+of macro step k is both: one copy of the whole bus per step records everything (the step
+loop does that itself). The columns are picked out of the snapshots once, after the run.
 """
 
 from __future__ import annotations
 
 import csv
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,11 +40,13 @@ class Column:
     causality: str = "output"
 
 
-Writer = Callable[[int], None]
-
-
 class Recorder:
-    """Preallocated rows; write_pre(t) then write_post() fill one row."""
+    """Preallocated rows; write_pre(t) then write_post() fill one row.
+
+    The step loops write rows themselves through the arrays ``pre[kind]`` and ``post[kind]``
+    (row r: a copy of the output bus / input bus of kind 'real' or 'int') or, one whole
+    snapshot row at a time, ``snapshots[kind]``; ``finish(rows, times)`` then says how
+    many rows are complete."""
 
     def __init__(self, columns: Sequence[Column], n_rows: int,
                  buses: dict[tuple[str, str], NDArray[np.generic]]):
@@ -49,73 +55,54 @@ class Recorder:
         self.capacity = n_rows
         self.rows = 0
         self.pending = False
-        groups: list[tuple[str, str, list[Column]]] = []
-        for kind in (REAL, INTEGER, BOOLEAN):
-            for phase in (PRE, POST):
-                members = [c for c in self.columns if c.type == kind and c.phase == phase]
-                if members:
-                    groups.append((kind, phase, members))
-        offsets: dict[str, int] = {}
-        position = 0
-        for kind, _, members in groups:
-            for c in members:
-                offsets[c.name] = position
-                position += _FORMATS[kind].itemsize
-        itemsize = max(8, -(-position // 8) * 8)
-        self.dtype = np.dtype({"names": [c.name for c in self.columns],
-                               "formats": [_FORMATS[c.type] for c in self.columns],
-                               "offsets": [offsets[c.name] for c in self.columns],
-                               "itemsize": itemsize})
-        self._raw = np.zeros(max(n_rows, 1) * itemsize, dtype=np.uint8)
-        self.data = self._raw.view(self.dtype)[:n_rows]
-        self._time_bus = buses[(PRE, "real")]
-        self._pre: list[Writer] = []
-        self._post: list[Writer] = []
-        for kind, phase, members in groups:
-            fmt = _FORMATS[kind]
-            view = np.ndarray((max(n_rows, 1), len(members)), dtype=fmt, buffer=self._raw,
-                              offset=offsets[members[0].name], strides=(itemsize, fmt.itemsize))
-            bus = buses[(phase, "real" if kind == REAL else "int")]
-            slots = np.array([c.slot for c in members], dtype=np.intp)
-            writer = _bool_writer(bus, slots, view) if kind == BOOLEAN else _writer(
-                bus, slots, view)
-            (self._pre if phase == PRE else self._post).append(writer)
+        self.dtype = np.dtype([(c.name, _FORMATS[c.type]) for c in self.columns])
+        self.times = np.zeros(max(n_rows, 1))
+        self.buses = buses
+        self.kinds = ["real"] + (["int"] if any(c.type != REAL for c in self.columns) else [])
+        self.snapshots: dict[str, NDArray[np.generic]] = {}
+        self.pre: dict[str, NDArray[np.generic]] = {}
+        self.post: dict[str, NDArray[np.generic]] = {}
+        for kind in self.kinds:
+            n_pre, n_post = buses[(PRE, kind)].size, buses[(POST, kind)].size
+            snap = np.zeros((max(n_rows, 1) + 1, n_pre + n_post), dtype=buses[(PRE, kind)].dtype)
+            self.snapshots[kind] = snap
+            self.pre[kind] = snap[:, :n_pre]
+            self.post[kind] = snap[1:, n_pre:]
 
     def write_pre(self, t: float) -> None:
-        """Start row self.rows at time t: the outputs (slot 0 of the output bus is time)."""
-        self._time_bus[0] = t
+        """Start row self.rows at time t: the outputs."""
         row = self.rows
-        for write in self._pre:
-            write(row)
+        self.times[row] = t
+        for kind in self.kinds:
+            self.pre[kind][row] = self.buses[(PRE, kind)]
         self.pending = True
 
     def write_post(self) -> None:
         """Complete the row with the inputs set for the step."""
         row = self.rows
-        for write in self._post:
-            write(row)
+        for kind in self.kinds:
+            self.post[kind][row] = self.buses[(POST, kind)]
         self.rows += 1
+        self.pending = False
+
+    def finish(self, rows: int, times: NDArray[np.float64]) -> None:
+        """The step loop completed rows 0 .. rows-1 (their times given)."""
+        self.rows = rows
+        self.times[:rows] = times[:rows]
         self.pending = False
 
     def result(self) -> NDArray[np.void]:
         """The complete rows as a packed structured array (fields in column order)."""
-        return recfunctions.repack_fields(self.data[:self.rows].copy())
-
-
-def _writer(bus: NDArray[np.generic], slots: NDArray[np.intp], view: NDArray[np.generic]
-            ) -> Writer:
-    take = bus.take
-
-    def write(row: int) -> None:
-        take(slots, None, view[row], "clip")
-    return write
-
-
-def _bool_writer(bus: NDArray[np.generic], slots: NDArray[np.intp],
-                 view: NDArray[np.generic]) -> Writer:
-    def write(row: int) -> None:
-        np.not_equal(bus[slots], 0, out=view[row])
-    return write
+        n = self.rows
+        out = np.zeros(n, dtype=self.dtype)
+        for i, c in enumerate(self.columns):
+            if i == 0 and c.name == "time":
+                out[c.name] = self.times[:n]
+                continue
+            kind = "real" if c.type == REAL else "int"
+            source = (self.pre if c.phase == PRE else self.post)[kind][:n, c.slot]
+            out[c.name] = source != 0 if c.type == BOOLEAN else source
+        return recfunctions.repack_fields(out)
 
 
 # ---- CSV -----------------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from orchestrate.algorithms import StepFailed, chunk_function, hot_order
+from orchestrate.algorithms import Interrupted, StepFailed, compile_loop
 from orchestrate.errors import FmuFailure, UserError
 from orchestrate.plan import build_plan, failure_of, initialize, result_columns
 from orchestrate.recorder import Column, write_csv
@@ -24,7 +24,7 @@ from orchestrate.scenario import ScalarValue, Scenario, load_scenario
 from orchestrate.system import Instances, System, build_system
 
 LOG = logging.getLogger("orchestrate")
-CHUNK = 1000          # macro steps per inner loop (stimuli are evaluated per chunk)
+CHUNK = 1000          # macro steps per call of the step loop (stimuli are evaluated per chunk)
 
 
 @dataclass
@@ -64,43 +64,58 @@ def simulate(system: System, live: Instances,
     live.prepare_run()
     plan = build_plan(system, live)
     values = system.with_values(overrides or {})
-    result = RunData(data=_empty(plan.recorder.columns), columns=plan.recorder.columns)
-    n_steps, start, h = system.n_steps, system.start, system.step
-    loop, hot = chunk_function(system.algorithm), hot_order(plan)
+    rec = plan.recorder
+    result = RunData(data=_empty(rec.columns), columns=rec.columns)
+    n_steps, start, h, every = system.n_steps, system.start, system.step, system.record_every
+    steps = compile_loop(plan).steps
+    row_times = plan.row_times()
     k = 0
+    begun = False      # is macro step k begun (a failure or Ctrl-C inside it)?
+    rows = 0
+    started = False    # initialised, row 0's outputs recorded
     wall = time.perf_counter()
     bar = _progress(system, progress)
     try:
         initialize(plan, values)
-        next_rec = 0
+        rec.write_pre(start)          # row 0's outputs; the loop records the rest
+        started = True
         while k < n_steps:
             k1 = min(n_steps, k + CHUNK)
-            times = start + np.arange(k, k1, dtype=np.float64) * h
-            stim = plan.stimulus_rows(times)
-            next_rec = loop(plan, hot, k, k1, stim, next_rec)
+            stim = plan.stimulus_columns(start + np.arange(k, k1, dtype=np.float64) * h)
+            steps(k, k1, stim)
             bar.update(k1 - k)
             k = k1
-        plan.recorder.write_pre(system.time(n_steps))
+        rec.finish(rec.capacity - 1, row_times)
+        rec.write_pre(system.time(n_steps))
         plan.set_stimuli(plan.stimulus_rows(np.array([system.time(n_steps)])), 0)
         plan.gather_inputs()
-        plan.recorder.write_post()
+        rec.write_post()
+        rows = rec.capacity
     except StepFailed as exc:
-        k = round((exc.time - start) / h)
+        k, begun = round((exc.time - start) / h), True
         result.failure = failure_of(plan, exc.index, exc.function, exc.status, exc.time)
     except FmuFailure as exc:
         result.failure = exc
+    except Interrupted as exc:
+        k, begun = exc.k, True
+        result.interrupted = True
     except KeyboardInterrupt:
         result.interrupted = True
     finally:
         bar.close()
-    if plan.recorder.pending:
-        plan.recorder.write_post()
+    if rows == 0 and started:
+        # rows before step k are complete; a row at k itself gets the inputs set so far
+        rows = k // every + 1 if begun else -(-k // every)
+        rec.finish(rows, row_times)
+        if begun and k % every == 0:
+            rec.rows = rows - 1
+            rec.write_post()
     for problem in live.terminate(system.time(k)):
         LOG.warning("%s", problem)
     result.wall_time = time.perf_counter() - wall
     result.steps = k
     result.simulated_time = system.time(k) - start
-    result.data = plan.recorder.result()
+    result.data = rec.result()
     return result
 
 

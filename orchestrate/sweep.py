@@ -1,0 +1,252 @@
+"""Run a parameter or Monte-Carlo sweep of a scenario on dask.distributed: a base scenario,
+a grid and/or random samples of parameters, metrics per run, one table (CSV, Parquet), the
+trajectories asked for and a summary plot. Runs go to an embedded LocalCluster (--workers N,
+default: one per core), to an existing cluster (--scheduler ADDRESS) or, with --workers 0,
+one after another in this process. The sweep file format is documented in docs/sweeps.md.
+
+Exit status: 0 every run ok, 1 some runs failed (each is in the table with its error),
+2 a mistake in the input, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # the command line imports this module for every command: keep it light
+    from orchestrate.sweep_exec import RunRecord
+    from orchestrate.sweep_spec import Sweep
+    from orchestrate.sweep_table import Cell
+
+
+@dataclass
+class SweepResult:
+    """A completed sweep: the table (rows by run index), the records and the files."""
+
+    name: str
+    out_dir: Path
+    columns: list[str]
+    rows: list[list[Cell]]
+    records: dict[int, RunRecord]
+    workers: str
+    wall_time: float = 0.0
+    csv: Path | None = None
+    parquet: Path | None = None
+    npz: Path | None = None
+    png: Path | None = None
+    metric_names: list[str] = field(default_factory=list)
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.rows)
+
+    @property
+    def n_errors(self) -> int:
+        return sum(1 for r in self.records.values() if not r.ok)
+
+    @property
+    def ok(self) -> bool:
+        return self.n_errors == 0
+
+    def column(self, name: str) -> list[Cell]:
+        j = self.columns.index(name)
+        return [row[j] for row in self.rows]
+
+    def summary(self) -> str:
+        lines = [f"{self.name}: {self.n_runs} runs on {self.workers}: "
+                 f"{self.n_runs - self.n_errors} ok, {self.n_errors} failed",
+                 f"  wall time  {self.wall_time:.3f} s "
+                 f"({self.wall_time / max(1, self.n_runs):.3g} s per run)"]
+        if self.metric_names:
+            lines.append(f"  {'metric':<24}{'min':>12}{'median':>12}{'max':>12}")
+            for name in self.metric_names:
+                values = [float(v) for v in self.column(name)  # type: ignore[arg-type]
+                          if isinstance(v, float) and math.isfinite(v)]
+                if values:
+                    values.sort()
+                    mid = values[len(values) // 2] if len(values) % 2 else 0.5 * (
+                        values[len(values) // 2 - 1] + values[len(values) // 2])
+                    lines.append(f"  {name:<24}{values[0]:>12.4g}{mid:>12.4g}"
+                                 f"{values[-1]:>12.4g}")
+                else:
+                    lines.append(f"  {name:<24}{'(no finite value)':>36}")
+        failed = [r for r in sorted(self.records.values(), key=lambda r: r.index) if not r.ok]
+        for rec in failed[:3]:
+            lines.append(f"  run {rec.index} failed: {rec.error}")
+        if len(failed) > 3:
+            lines.append(f"  ... and {len(failed) - 3} more (see the table)")
+        files = [p for p in (self.csv, self.parquet, self.npz, self.png) if p is not None]
+        if files:
+            lines.append(f"  results    {_shown(files[0])}")
+            lines.extend(f"             {_shown(p)}" for p in files[1:])
+        return "\n".join(lines)
+
+
+def _shown(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def run_sweep(sweep: Sweep | str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, client: object | None = None,
+              out_dir: str | Path | None = None, plot: bool | None = None,
+              progress: bool = False, batch_size: int | None = None,
+              on_batch: Callable[[int, int], None] | None = None) -> SweepResult:
+    """Run every run of the sweep and write its table, trajectories and plot.
+
+    Where the runs go: ``client`` (a distributed.Client you manage), else ``scheduler`` (the
+    address of a running dask scheduler), else an embedded LocalCluster with ``workers``
+    processes (default: one per core); ``workers=0`` runs them in this process without
+    dask. ``on_batch(done, total)`` is called after every completed batch."""
+    from orchestrate.errors import UserError
+    from orchestrate.sweep_exec import (
+        dask_client,
+        make_job,
+        n_workers_of,
+        run_in_process,
+        run_on_dask,
+    )
+    from orchestrate.sweep_spec import load_sweep
+
+    if not hasattr(sweep, "runs"):
+        sweep = load_sweep(sweep)  # type: ignore[arg-type]
+    assert not isinstance(sweep, str | Path)
+    if workers is not None and workers < 0:
+        raise UserError(f"--workers {workers}: the number of workers cannot be negative",
+                        None, "give 0 (in this process) or more")
+    if batch_size is not None and batch_size < 1:
+        raise UserError(f"--batch-size {batch_size} is not positive", None, "give 1 or more")
+    out = sweep.out_dir(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"cannot write the results to {out}: {exc.strerror or exc}",
+                        sweep.where("output", "dir") if out_dir is None else None,
+                        "choose another folder with --out DIR") from None
+    job = make_job(sweep)
+    runs = sweep.runs
+    bar = _bar(len(runs), sweep.name, progress)
+
+    def done(n: int, total: int) -> None:
+        bar.update(n - bar.n)
+        if on_batch is not None:
+            on_batch(n, total)
+
+    wall = time.perf_counter()
+    try:
+        if client is not None or scheduler is not None or workers != 0:
+            if client is not None:
+                n = n_workers_of(client)
+                where = f"{n} dask workers"
+                records = run_on_dask(client, job, runs, batch_size, done)
+            else:
+                with dask_client(workers, scheduler) as own:
+                    n = n_workers_of(own)
+                    where = (f"{n} dask workers at {scheduler}" if scheduler
+                             else f"a local cluster of {n} workers")
+                    records = run_on_dask(own, job, runs, batch_size, done)
+        else:
+            where = "this process"
+            records = run_in_process(job, runs, batch_size, done)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - wall
+    return _write(sweep, records, out, where, wall, plot)
+
+
+def _bar(total: int, name: str, enabled: bool):  # type: ignore[no-untyped-def]  # noqa: ANN202
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", leave=False, file=sys.stderr, desc=name,
+                disable=None if enabled else True, dynamic_ncols=True)
+
+
+def _write(sweep: Sweep, records: dict[int, RunRecord], out: Path, where: str, wall: float,
+           plot: bool | None) -> SweepResult:
+    from orchestrate.sweep_spec import variable_type
+    from orchestrate.sweep_table import (
+        have_pyarrow,
+        plot_summary,
+        table_columns,
+        table_rows,
+        trajectory_arrays,
+        write_csv,
+        write_npz,
+        write_parquet,
+    )
+
+    metric_names = [m.name for m in sweep.spec.metrics]
+    columns = table_columns(sweep.parameters, metric_names)
+    rows = table_rows(sweep.runs, records, sweep.parameters, metric_names)
+    result = SweepResult(sweep.name, out, columns, rows, records, where, wall,
+                         metric_names=metric_names)
+    result.csv = write_csv(out / f"{sweep.name}.csv", columns, rows)
+    if sweep.spec.output.parquet and have_pyarrow():
+        types = {"run": "Integer", **{p: variable_type(sweep.system, p)
+                                      for p in sweep.parameters},
+                 **dict.fromkeys(metric_names, "Real")}
+        result.parquet = write_parquet(out / f"{sweep.name}.parquet", columns, rows, types)
+    signals = list(sweep.spec.trajectories)
+    arrays = trajectory_arrays(sweep.runs, records, signals) if signals else {}
+    if signals:
+        result.npz = write_npz(out / f"{sweep.name}_trajectories.npz", arrays)
+    if (sweep.spec.output.plot if plot is None else plot) and (signals or metric_names):
+        units = {}
+        for name in signals:
+            inst, var = name.split(".", 1)
+            units[name] = sweep.system.instances[inst].model.variables[var].unit
+        ok = [records[r.index].ok for r in sweep.runs]
+        values = {m: [float(v) if isinstance(v, float) else math.nan  # type: ignore[arg-type]
+                      for v in result.column(m)] for m in metric_names}
+        values = {m: [v if good else math.nan for v, good in zip(vs, ok, strict=True)]
+                  for m, vs in values.items()}
+        result.png = plot_summary(out / f"{sweep.name}.png", sweep.name, arrays, signals,
+                                  values, ok, units)
+    return result
+
+
+# ---- command line ------------------------------------------------------------------------------
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sweep", type=Path, help="sweep YAML file (see docs/sweeps.md)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="worker processes of the embedded local dask cluster (default: "
+                            "one per core; 0: run in this process, without dask)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a running dask scheduler, e.g. tcp://host:8786 "
+                            "(its workers need fmpy and numpy; orchestrate is shipped)")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help="folder for the results (overrides output.dir)")
+    parser.add_argument("--batch-size", type=int, metavar="N",
+                        help="runs per dask task (default: batches that shrink towards the "
+                             "end, about 4 per worker at any time)")
+    parser.add_argument("--no-plot", action="store_true", help="do not write the PNG")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--list", action="store_true",
+                        help="print the runs' parameter values and exit without running")
+
+
+def command(args: argparse.Namespace) -> int:
+    from orchestrate.sweep_spec import load_sweep
+
+    sweep = load_sweep(args.sweep)
+    if args.list:
+        print(",".join(["run", *sweep.parameters]))
+        for run in sweep.runs:
+            print(",".join([str(run.index), *(repr(run.values[p]) for p in sweep.parameters)]))
+        return 0
+    result = run_sweep(sweep, workers=args.workers, scheduler=args.scheduler, out_dir=args.out,
+                       plot=False if args.no_plot else None, progress=not args.no_progress,
+                       batch_size=args.batch_size)
+    print(result.summary())
+    return 0 if result.ok else 1
