@@ -12,8 +12,10 @@ step from t_k:
   Direct-feedthrough outputs are not re-evaluated within the step.
 
 An instance with step multiple n steps from t_k with n * step at every k divisible by n (the
-last one shortened to end at the stop time); its inputs are set only then and its outputs
-hold in between. Stimuli are sampled at t_k (zero-order hold) in both algorithms.
+last one shortened to end at the stop time); its inputs are set only then. Its outputs are
+read when its step is over (at the end of macro step k + n - 1, when the others reach its
+time) and hold until its next step is over: libcosim's decimation. Stimuli are sampled at
+t_k (zero-order hold) in both algorithms.
 
 The step loop is generated for each plan (``compile_loop``): Python source in which every
 instance, every FMI call and every value copied between FMUs is spelt out, with all
@@ -147,10 +149,22 @@ def _gets(w: _Writer, inst: InstancePlan, indent: int) -> None:
 
 def _guarded(w: _Writer, inst: InstancePlan, indent: int,
              body: Callable[[int], None]) -> None:
+    """body only at the macro steps where the instance's own step starts."""
     if inst.multiple == 1:
         body(indent)
     else:
         w.add(indent, f"if k % {inst.multiple} == 0:")
+        body(indent + 1)
+
+
+def _at_step_end(w: _Writer, inst: InstancePlan, indent: int,
+                 body: Callable[[int], None]) -> None:
+    """body only at the macro steps where the instance's own step ends (it has reached
+    t_k+1): its outputs are passed on from then, as libcosim's decimation does."""
+    if inst.multiple == 1:
+        body(indent)
+    else:
+        w.add(indent, f"if (k + 1) % {inst.multiple} == 0 or k == n_steps - 1:")
         body(indent + 1)
 
 
@@ -178,17 +192,20 @@ def compile_loop(plan: Plan) -> Loop:
         parts[inst.index] = (sets, step, gets)
     if system.algorithm == GAUSS_SEIDEL:
         for inst in order:
-            def all_three(ind: int, inst: InstancePlan = inst) -> None:
-                for part in parts[inst.index]:
-                    part(ind)
+            def set_and_step(ind: int, inst: InstancePlan = inst) -> None:
+                parts[inst.index][0](ind)
+                parts[inst.index][1](ind)
 
-            _guarded(body, inst, 3, all_three)
+            _guarded(body, inst, 3, set_and_step)
+            if inst.gets:
+                _at_step_end(body, inst, 3, parts[inst.index][2])
     elif system.algorithm == JACOBI:
         for phase in range(3):   # every set, then every step, then every get
             for inst in order:
                 if (phase == 0 and not inst.sets) or (phase == 2 and not inst.gets):
                     continue
-                _guarded(body, inst, 3, parts[inst.index][phase])
+                guard = _at_step_end if phase == 2 else _guarded
+                guard(body, inst, 3, parts[inst.index][phase])
     else:  # pragma: no cover - the schema admits no other
         raise ValueError(system.algorithm)
     # recording: the state at the end of step k is row k's inputs and row k+1's outputs

@@ -140,7 +140,8 @@ def test_sensor_chain_jacobi_delays_each_sensor_by_one_step(fmus: dict[str, Path
 
 def test_step_multiple_decimates(probe_fmu: Path) -> None:
     """p steps with 3*h at k = 0, 3, 6, 9 (the last step shortened to end at the stop time),
-    its input is set only then and its outputs hold in between."""
+    its input is set only then; its outputs are passed on when its step is over (rows 3, 6,
+    9 and the stop) and hold in between, as libcosim's decimation does."""
     data = run({
         "fmus": {"p": {"path": str(probe_fmu), "step_multiple": 3},
                  "q": {"path": str(probe_fmu)}},
@@ -150,10 +151,10 @@ def test_step_multiple_decimates(probe_fmu: Path) -> None:
     }).data
     k = np.arange(11)
     assert np.array_equal(data["time"], k * 0.01)
-    assert data["p.steps"].tolist() == [0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4]
+    assert data["p.steps"].tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 4]
     assert data["q.steps"].tolist() == k.tolist()
-    assert np.allclose(data["p.t_last"], [0, 0, 0, 0, .03, .03, .03, .06, .06, .06, .09])
-    assert np.allclose(data["p.h_last"][1:], [.03] * 9 + [0.01])
+    assert np.allclose(data["p.t_last"], [0, 0, 0, 0, 0, 0, .03, .03, .03, .06, .09])
+    assert np.allclose(data["p.h_last"][3:], [.03] * 7 + [0.01])
     held = 0.01 * (3 * (k // 3))           # the ramp's value at p's own step starts
     assert np.allclose(data["p.u"][:-1], held[:-1])
     assert data["p.u"][-1] == pytest.approx(0.1)   # last row: what p would get at stop

@@ -310,11 +310,10 @@ def test_libcosim_from_the_package_is_libcosim_built_through_its_api(cases, libc
     assert not bad, "not bit-identical: " + "; ".join(bad)
 
 
-def test_a_step_multiple_is_libcosims_decimation_with_later_outputs(fmus, tmp_path):
+def test_a_step_multiple_is_libcosims_decimation(fmus, tmp_path):
     """ctrl with step multiple 2 (Ts = 0.02 s): osp:StepSizeHint 0.02 makes libcosim step
-    it every second base step with 0.02 s. Its first step gets the same inputs, so its
-    outputs at 0.02 s are orchestrate's; but orchestrate passes them on from the next base
-    step (t = 0.01 s), libcosim only when the slow step is over (t = 0.02 s)."""
+    it every second base step with 0.02 s and pass its outputs on when that step is over;
+    orchestrate does the same, so the closed loops agree."""
     pytest.importorskip("libcosimpy", reason="libcosimpy is not installed")
     if "Controller" not in fmus:
         pytest.skip("the closed loop needs Controller.fmu")
@@ -324,14 +323,12 @@ def test_a_step_multiple_is_libcosims_decimation_with_later_outputs(fmus, tmp_pa
     scenario = load_scenario(yml)
     system = build_system(scenario)
     package = export_ssp(scenario, tmp_path / "mr.ssp")
-    outputs = ("ctrl.u1", "ctrl.u2", "heli.omega1")
+    outputs = ("ctrl.u1", "ctrl.u2", "heli.omega1", "heli.theta")
     lc = run_libcosim_ssp(package, system, outputs)
     orch = run_orchestrate(yml, outputs, tmp_path)
     for name in ("ctrl.u1", "ctrl.u2"):
-        assert lc[name][2] == orch[name][1] == orch[name][2]   # u(0.02 s), shown from ...
-        assert lc[name][1] == lc[name][0] != orch[name][1]     # ... 0.02 s in libcosim
-    assert lc["heli.omega1"][2] != orch["heli.omega1"][2]      # so the helicopter differs
-    assert agreement(lc, orch, ("heli.omega1",)) > 1e-3
+        assert lc[name][1] == lc[name][0] == orch[name][1]   # u(0.02 s) shown from 0.02 s
+    assert agreement(lc, orch, outputs) < TOL
 
 
 # ---- Ecos --------------------------------------------------------------------------------------
