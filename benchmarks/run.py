@@ -270,17 +270,17 @@ def _sweep_files(fmus: dict[str, Path], tmp: Path, count: int, stop: float) -> P
 
 
 def bench_e(fmus: dict[str, Path], count: int, stop: float, tmp: Path) -> Row:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from orchestrate.sweep import run_sweep
+    from orchestrate.sweep_exec import local_cluster
     from orchestrate.sweep_spec import load_sweep
 
     sweep = load_sweep(_sweep_files(fmus, tmp, count, stop))
     walls: dict[int, float] = {}
     tables: dict[int, bytes] = {}
     for n in (1, 2):
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with local_cluster(n) as cluster, Client(cluster) as client:
             client.run(lambda: None)
             result = run_sweep(sweep, client=client, out_dir=tmp / f"sweep{n}", plot=False)
             assert result.ok, result.summary()

@@ -371,11 +371,21 @@ def run_on_dask(client: Any, job: Job, runs: Sequence[Run], batch_size: int | No
     return records
 
 
+def local_cluster(n_workers: int) -> Any:
+    """An embedded cluster of single-threaded worker processes that import this module when
+    they start (in parallel, before the first task instead of during it)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                        dashboard_address=None, silence_logs=logging.ERROR,
+                        preload=[__name__])
+
+
 @contextlib.contextmanager
 def dask_client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     """A client of an existing scheduler (address), or of an embedded LocalCluster with
     `workers` single-threaded worker processes."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -390,8 +400,7 @@ def dask_client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
             client.close()
         return
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    cluster = local_cluster(n)
     client = Client(cluster)
     try:
         yield client
