@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from orchestrate.algorithms import Interrupted, StepFailed, compile_loop
 from orchestrate.errors import FmuFailure, UserError
+from orchestrate.paths import display_path
 from orchestrate.plan import build_plan, failure_of, initialize, result_columns
 from orchestrate.recorder import Column, write_csv
 from orchestrate.scenario import ScalarValue, Scenario, load_scenario
@@ -157,18 +158,12 @@ class RunResult(RunData):
                  f"  wall time       {self.wall_time:.3f} s (real-time factor "
                  f"{self.real_time_factor:.3g})"]
         if files:
-            lines.append(f"  results         {_shown(files[0])} ({len(self.data)} rows x "
+            lines.append(f"  results         {display_path(files[0])} ({len(self.data)} rows x "
                          f"{len(self.columns)} columns)")
-            lines.extend(f"                  {_shown(p)}" for p in files[1:])
+            lines.extend(f"                  {display_path(p)}" for p in files[1:])
         return "\n".join(lines)
 
 
-def _shown(path: Path) -> str:
-    """Relative to the current directory when the file is below it, else absolute."""
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
 
 
 def out_dir_for(scenario: Scenario, out_dir: str | Path | None) -> Path:

@@ -568,15 +568,19 @@ def load_scenario(path: str | Path) -> Scenario:
         from orchestrate.ssp import load_ssp
 
         return load_ssp(file)
+    data, src = parse_yaml(read_input_file(file, "scenario"), file)
+    return validate(data, src)
+
+
+def read_input_file(file: Path, what: str) -> str:
+    """The text of a user's input file; a missing or unreadable file is a UserError."""
     try:
-        text = file.read_text(encoding="utf-8")
+        return file.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise UserError("scenario file not found", Location(file),
+        raise UserError(f"{what} file not found", Location(file),
                         "check the path (it is relative to the current directory)") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise UserError(f"cannot read the scenario file: {exc}", Location(file)) from None
-    data, src = parse_yaml(text, file)
-    return validate(data, src)
+        raise UserError(f"cannot read the {what} file: {exc}", Location(file)) from None
 
 
 def scenario_from_dict(data: Mapping[str, object], base_dir: str | Path | None = None,

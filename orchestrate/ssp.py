@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 from urllib.parse import unquote, urlparse
 
 from orchestrate.errors import Location, UserError
+from orchestrate.paths import display_path
 from orchestrate.scenario import Source  # already loaded with the package, like errors
 
 if TYPE_CHECKING:  # the heavy imports happen inside the functions (the CLI imports this module)
@@ -1033,14 +1034,9 @@ def command(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = args.out if args.out is not None else Path.cwd() / f"{args.scenario.stem}.ssp"
     summary = _export(scenario, out)
-    print(f"wrote {_shown(summary.path)}: {summary.components} components, "
+    print(f"wrote {display_path(summary.path)}: {summary.components} components, "
           f"{summary.connections} connections, {summary.bound} bound values; "
           f"{', '.join(summary.resources)}")
     return 0
 
 
-def _shown(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)

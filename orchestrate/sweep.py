@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from orchestrate.paths import display_path
+
 if TYPE_CHECKING:  # the command line imports this module for every command: keep it light
     from orchestrate.sweep_exec import RunRecord
     from orchestrate.sweep_spec import Sweep
@@ -83,16 +85,11 @@ class SweepResult:
             lines.append(f"  ... and {len(failed) - 3} more (see the table)")
         files = [p for p in (self.csv, self.parquet, self.npz, self.png) if p is not None]
         if files:
-            lines.append(f"  results    {_shown(files[0])}")
-            lines.extend(f"             {_shown(p)}" for p in files[1:])
+            lines.append(f"  results    {display_path(files[0])}")
+            lines.extend(f"             {display_path(p)}" for p in files[1:])
         return "\n".join(lines)
 
 
-def _shown(path: Path) -> str:
-    try:
-        return str(path.resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
 
 
 def run_sweep(sweep: Sweep | str | Path, *, workers: int | None = None,

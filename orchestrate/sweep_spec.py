@@ -42,6 +42,7 @@ from orchestrate.scenario import (
     close_matches,
     load_scenario,
     parse_yaml,
+    read_input_file,
     src_keys,
 )
 from orchestrate.system import System, VarRef, build_system
@@ -649,14 +650,7 @@ def _adjusted(base: Scenario, spec: SweepFile, record: list[str] | None,
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file, its base scenario and its FMUs; draw the runs."""
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UserError("sweep file not found", Location(file),
-                        "check the path (it is relative to the current directory)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UserError(f"cannot read the sweep file: {exc}", Location(file)) from None
-    data, src = parse_yaml(text, file)
+    data, src = parse_yaml(read_input_file(file, "sweep"), file)
     return sweep_from_data(data, src)
 
 

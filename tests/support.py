@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import copy
 import shutil
 from collections.abc import Callable, Sequence
 from ctypes import byref
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import yaml
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -21,6 +24,31 @@ from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription
 
 Input = Callable[[float], dict[str, float]]
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def example_scenario(name: str, fmus: dict[str, Path], **changes: Any) -> dict[str, Any]:
+    """scenarios/<name>.yaml as data, its FMU paths pointing at the freshly built FMUs;
+    changes: 'a/b': value sets data['a']['b']."""
+    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text(encoding="utf-8"))
+    data = copy.deepcopy(data)
+    for entry in data["fmus"].values():
+        entry["path"] = str(fmus[Path(entry["path"]).stem])
+    for dotted, value in changes.items():
+        target = data
+        *keys, last = dotted.split("/")
+        for key in keys:
+            target = target.setdefault(key, {})
+        target[last] = value
+    return data
+
+
+def scenario_file(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> Path:
+    """example_scenario written to tmp/<name>.yaml."""
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(example_scenario(name, fmus, **changes), sort_keys=False),
+                    encoding="utf-8")
+    return path
 
 
 @dataclass

@@ -4,32 +4,21 @@ stable with the corrected plant, the counterweight at both ends and a Jacobi mas
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-import yaml
+from support import example_scenario
 
 from orchestrate import metrics, run_scenario, scenario_from_dict
 
-ROOT = Path(__file__).resolve().parent.parent
 THETA_STEPS = ((15.0, 0.0, -0.5), (30.0, -0.5, 0.0), (45.0, 0.0, -0.5))
 PHI_STEP = (5.0, 0.0, 0.5)
 
 
 def _scenario(fmus: dict[str, Path], tmp: Path, **changes: Any) -> dict[str, Any]:
-    data = yaml.safe_load((ROOT / "scenarios" / "closed_loop.yaml").read_text())
-    data = copy.deepcopy(data)
-    for entry in data["fmus"].values():
-        entry["path"] = str(fmus[Path(entry["path"]).stem])
-    for dotted, value in changes.items():
-        target = data
-        *keys, last = dotted.split("/")
-        for key in keys:
-            target = target.setdefault(key, {})
-        target[last] = value
+    data = example_scenario("closed_loop", fmus, **changes)
     data.setdefault("output", {})["dir"] = str(tmp)
     return data
 

@@ -20,7 +20,6 @@ What is shown:
 
 from __future__ import annotations
 
-import copy
 import shutil
 import zipfile
 from pathlib import Path
@@ -31,6 +30,7 @@ import numpy as np
 import pytest
 import yaml
 from lxml import etree
+from support import scenario_file
 
 from orchestrate import UserError, load_scenario, run_scenario, scenario_from_dict
 from orchestrate.__main__ import main
@@ -52,24 +52,6 @@ NS = dict(NSMAP)
 
 
 # ---- scenarios ---------------------------------------------------------------------------------
-
-
-def scenario_file(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> Path:
-    """scenarios/<name>.yaml copied into tmp with the FMU paths pointing at the built FMUs;
-    changes: 'a/b': value sets data['a']['b']."""
-    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text(encoding="utf-8"))
-    data = copy.deepcopy(data)
-    for entry in data["fmus"].values():
-        entry["path"] = str(fmus[Path(entry["path"]).stem])
-    for dotted, value in changes.items():
-        target = data
-        *keys, last = dotted.split("/")
-        for key in keys:
-            target = target.setdefault(key, {})
-        target[last] = value
-    path = tmp / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
 
 
 def everything(fmus: dict[str, Path], tmp: Path) -> Path:

@@ -29,7 +29,6 @@ What is shown:
 
 from __future__ import annotations
 
-import copy
 import re
 import shutil
 import subprocess
@@ -39,7 +38,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
+from support import scenario_file
 
 from orchestrate import build_system, load_scenario, run_scenario
 from orchestrate.ssp import PARAMETER_SET, export_ssp
@@ -62,24 +61,6 @@ OPEN = ("heli.phi", "heli.dphi", "heli.theta", "heli.dtheta", "heli.omega1", "he
 LOOP = ("heli.theta", "heli.phi", "heli.dtheta", "heli.dphi", "heli.omega1", "heli.omega2",
         "sensor.theta_meas", "sensor.phi_meas", "ctrl.u1", "ctrl.u2")
 FEEDTHROUGH = ("sensor.theta_meas", "sensor.phi_meas")   # Ecos records them after the update
-
-
-def scenario_file(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> Path:
-    """scenarios/<name>.yaml copied into tmp with the FMU paths pointing at the built FMUs;
-    changes: 'a/b': value sets data['a']['b']."""
-    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text(encoding="utf-8"))
-    data = copy.deepcopy(data)
-    for entry in data["fmus"].values():
-        entry["path"] = str(fmus[Path(entry["path"]).stem])
-    for dotted, value in changes.items():
-        target = data
-        *keys, last = dotted.split("/")
-        for key in keys:
-            target = target.setdefault(key, {})
-        target[last] = value
-    path = tmp / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return path
 
 
 # ---- the importers, from the package ----------------------------------------------------------
