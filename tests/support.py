@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import copy
+import re
 import shutil
+import subprocess
+import sys
 from collections.abc import Callable, Sequence
 from ctypes import byref
 from dataclasses import dataclass, field
@@ -41,6 +44,23 @@ def example_scenario(name: str, fmus: dict[str, Path], **changes: Any) -> dict[s
             target = target.setdefault(key, {})
         target[last] = value
     return data
+
+
+def run_doc_snippet(name: str, fmus: dict[str, Path], tmp: Path,
+                    doc: str = "interop.md") -> str:
+    """Run the python block marked <!-- tested: name --> in docs/<doc> in a folder whose
+    build/ holds the FMUs, exactly as a user would paste it; return what it printed."""
+    text = (ROOT / "docs" / doc).read_text(encoding="utf-8")
+    found = re.search(rf"<!-- tested: {name} -->\s*```python\n(.*?)```", text, re.DOTALL)
+    assert found, f"docs/{doc} has no block marked 'tested: {name}'"
+    (tmp / "build").mkdir()
+    for fmu in fmus.values():
+        shutil.copy(fmu, tmp / "build" / fmu.name)
+    (tmp / "snippet.py").write_text(found.group(1), encoding="utf-8")
+    proc = subprocess.run([sys.executable, "snippet.py"], cwd=tmp, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
 
 
 def scenario_file(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> Path:

@@ -16,14 +16,11 @@ What is shown:
 
 from __future__ import annotations
 
-import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from support import run_doc_snippet
 
 pytest.importorskip("ecospy", reason="ecospy (pip install ecospy; Linux: apt-get install "
                                      "libtbb12) is not installed")
@@ -179,23 +176,6 @@ def test_closed_loop_agrees_with_orchestrate_jacobi(fmus, tmp_path):
 
 
 # ---- the steps of docs/interop.md ---------------------------------------------------------------
-
-
-def run_doc_snippet(name: str, fmus: dict[str, Path], tmp: Path) -> str:
-    """Run the python block marked <!-- tested: name --> in docs/interop.md in a folder
-    whose build/ holds the FMUs; return what it printed."""
-    text = (Path(__file__).resolve().parent.parent / "docs" / "interop.md").read_text(
-        encoding="utf-8")
-    found = re.search(rf"<!-- tested: {name} -->\s*```python\n(.*?)```", text, re.DOTALL)
-    assert found, f"docs/interop.md has no block marked 'tested: {name}'"
-    (tmp / "build").mkdir()
-    for fmu in fmus.values():
-        shutil.copy(fmu, tmp / "build" / fmu.name)
-    (tmp / "snippet.py").write_text(found.group(1), encoding="utf-8")
-    proc = subprocess.run([sys.executable, "snippet.py"], cwd=tmp, capture_output=True,
-                          text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    return proc.stdout
 
 
 def test_docs_ecos_steps_run_and_give_the_runners_result(fmus, tmp_path):

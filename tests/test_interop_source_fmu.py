@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -23,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import load, simulate
+from support import load, run_doc_snippet, simulate
 
 from fmubuild.pipeline import available_models
 from tools.libcosim_runner import (
@@ -174,17 +173,8 @@ def test_linking_libm_makes_the_compiled_binary_self_contained(fmus, tmp_path):
 
 
 def test_docs_fmpy_steps_run_and_agree_with_the_fmpy_loop(fmus, tmp_path):
-    text = (Path(__file__).resolve().parent.parent / "docs" / "interop.md").read_text(
-        encoding="utf-8")
-    found = re.search(r"<!-- tested: fmpy -->\s*```python\n(.*?)```", text, re.DOTALL)
-    assert found, "docs/interop.md has no block marked 'tested: fmpy'"
-    (tmp_path / "build").mkdir()
-    shutil.copy(fmus["Helicopter"], tmp_path / "build" / "Helicopter.fmu")
-    (tmp_path / "snippet.py").write_text(found.group(1), encoding="utf-8")
-    proc = subprocess.run([sys.executable, "snippet.py"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    t_end, theta_end = map(float, proc.stdout.strip().splitlines()[-1].split())
+    printed = run_doc_snippet("fmpy", fmus, tmp_path)
+    t_end, theta_end = map(float, printed.strip().splitlines()[-1].split())
     case = Case((Instance("heli", fmus["Helicopter"], {"theta": -2.2293}),), 10.0, 0.01,
                 inputs=(InputStep(0.0, "heli.u1", 1.5), InputStep(0.5, "heli.u1", 3.0),
                         InputStep(1.0, "heli.u2", -3.0)))
