@@ -26,6 +26,8 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription
 
+from tools.libcosim_runner import Trajectory, mismatches
+
 Input = Callable[[float], dict[str, float]]
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -44,6 +46,18 @@ def example_scenario(name: str, fmus: dict[str, Path], **changes: Any) -> dict[s
             target = target.setdefault(key, {})
         target[last] = value
     return data
+
+
+def assert_identical(a: Trajectory, b: Trajectory) -> None:
+    """Two importers' trajectories (tools/libcosim_runner.Trajectory) bit for bit."""
+    bad = mismatches(a, b)
+    assert not bad, "not bit-identical: " + "; ".join(bad)
+
+
+def assert_close(a: Trajectory, b: Trajectory, tol: float = 1e-9) -> None:
+    """... within tol * max(1, |signal|)."""
+    bad = mismatches(a, b, tol)
+    assert not bad, f"differ by more than {tol:g} * max(1, |signal|): " + "; ".join(bad)
 
 
 def run_doc_snippet(name: str, fmus: dict[str, Path], tmp: Path,

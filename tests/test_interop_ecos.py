@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import run_doc_snippet
+from support import assert_close, assert_identical, run_doc_snippet
 
 pytest.importorskip("ecospy", reason="ecospy (pip install ecospy; Linux: apt-get install "
                                      "libtbb12) is not installed")
@@ -36,7 +36,6 @@ from tools.libcosim_runner import (
     Instance,
     Trajectory,
     closed_loop,
-    mismatches,
     open_loop,
     run_fmpy,
     sensor_chain,
@@ -72,16 +71,6 @@ def ecos_replay(case, outputs) -> Trajectory:
 
 def columns(t: Trajectory, names: tuple[str, ...]) -> Trajectory:
     return Trajectory(names, np.column_stack([t.time, *(t[n] for n in names)]))
-
-
-def assert_identical(a: Trajectory, b: Trajectory) -> None:
-    bad = mismatches(a, b)
-    assert not bad, "not bit-identical: " + "; ".join(bad)
-
-
-def assert_close(a: Trajectory, b: Trajectory, tol: float = TOL) -> None:
-    bad = mismatches(a, b, tol)
-    assert not bad, f"differ by more than {tol:g} * max(1, |signal|): " + "; ".join(bad)
 
 
 # ---- open loop ------------------------------------------------------------------------------

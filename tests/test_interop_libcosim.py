@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import run_doc_snippet
+from support import assert_close, assert_identical, run_doc_snippet
 
 pytest.importorskip("libcosimpy", reason="libcosimpy (pip install libcosimpy) is not installed")
 
@@ -40,7 +40,6 @@ from tools.libcosim_runner import (
     closed_loop,
     communication_points,
     differences,
-    mismatches,
     open_loop,
     run_fmpy,
     run_libcosim,
@@ -73,16 +72,6 @@ def run_orchestrate(case: Case, outputs: tuple[str, ...], algorithm: str, tmp: P
     from tools.libcosim_runner import run_orchestrate as run
 
     return run(case, outputs, algorithm, tmp)  # type: ignore[arg-type]
-
-
-def assert_identical(a: Trajectory, b: Trajectory) -> None:
-    bad = mismatches(a, b)
-    assert not bad, "not bit-identical: " + "; ".join(bad)
-
-
-def assert_close(a: Trajectory, b: Trajectory, tol: float = TOL) -> None:
-    bad = mismatches(a, b, tol)
-    assert not bad, f"differ by more than {tol:g} * max(1, |signal|): " + "; ".join(bad)
 
 
 # ---- open loop ------------------------------------------------------------------------------
