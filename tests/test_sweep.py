@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from support import scenario_file
 
 from orchestrate.__main__ import main
 from orchestrate.errors import UserError
@@ -313,11 +314,14 @@ def test_cli_lists_runs_and_runs_the_sweep(fmus: dict[str, Path], tmp_path: Path
     assert "cannot be negative" in capsys.readouterr().err
 
 
-def test_example_sweep_file_is_valid() -> None:
-    """scenarios/sweep_*.yaml load against the FMUs in build/ (skipped when not built)."""
-    if not (ROOT / "build" / "Controller.fmu").is_file():
-        pytest.skip("build/ has no FMUs (python build_fmu.py)")
+def test_example_sweep_files_are_valid(fmus: dict[str, Path], tmp_path: Path) -> None:
+    """scenarios/sweep_*.yaml load against the freshly built FMUs (their base scenario copied
+    next to them with the FMU paths rewired)."""
     for path in sorted((ROOT / "scenarios").glob("sweep_*.yaml")):
-        sweep = load_sweep(path)
+        base = yaml.safe_load(path.read_text(encoding="utf-8"))["base"]
+        scenario_file(Path(base).stem, fmus, tmp_path)
+        copy = tmp_path / path.name
+        copy.write_text(path.read_text(encoding="utf-8"), encoding="utf-8")
+        sweep = load_sweep(copy)
         assert sweep.runs and sweep.spec.metrics, path
         assert zipfile.is_zipfile(sweep.system.instances["heli"].model.path)
