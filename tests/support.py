@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 import yaml
 from fmpy import calloc, extract, free, read_model_description
 from fmpy.fmi2 import (
@@ -46,6 +47,13 @@ def example_scenario(name: str, fmus: dict[str, Path], **changes: Any) -> dict[s
             target = target.setdefault(key, {})
         target[last] = value
     return data
+
+
+def controller_or_skip(fmus: dict[str, Path]) -> Path:
+    if "Controller" not in fmus:
+        pytest.skip("the closed loop needs Controller.fmu, which is not among the project's "
+                    "FMUs yet (the fmus fixture has no 'Controller')")
+    return fmus["Controller"]
 
 
 def assert_identical(a: Trajectory, b: Trajectory) -> None:

@@ -16,19 +16,18 @@ What is shown:
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from support import assert_close, assert_identical, run_doc_snippet
+from support import assert_close, assert_identical, controller_or_skip, run_doc_snippet
 
 pytest.importorskip("ecospy", reason="ecospy (pip install ecospy; Linux: apt-get install "
                                      "libtbb12) is not installed")
 
 from tools.ecos_runner import run_ecos
 from tools.libcosim_runner import (
-    CONTROLLER_OUTPUTS,
+    CHAIN_OUTPUTS,
     HELI_OUTPUTS,
+    LOOP_OUTPUTS,
     SENSOR_CONNECTIONS,
     SENSOR_OUTPUTS,
     Case,
@@ -42,16 +41,6 @@ from tools.libcosim_runner import (
 )
 
 TOL = 1e-9
-CHAIN_OUTPUTS = (*HELI_OUTPUTS, *SENSOR_OUTPUTS)
-LOOP_OUTPUTS = ("heli.theta", "heli.phi", "heli.dtheta", "heli.dphi", "heli.omega1",
-                "heli.omega2", *SENSOR_OUTPUTS, *CONTROLLER_OUTPUTS)
-
-
-def controller_or_skip(fmus: dict[str, Path]) -> Path:
-    if "Controller" not in fmus:
-        pytest.skip("the closed loop needs Controller.fmu, which is not among the project's "
-                    "FMUs yet (the fmus fixture has no 'Controller')")
-    return fmus["Controller"]
 
 
 def libcosim_or_skip() -> None:

@@ -23,16 +23,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import assert_close, assert_identical, run_doc_snippet
+from support import assert_close, assert_identical, controller_or_skip, run_doc_snippet
 
 pytest.importorskip("libcosimpy", reason="libcosimpy (pip install libcosimpy) is not installed")
 
 from tools.libcosim_runner import (
-    CONTROLLER_OUTPUTS,
+    CHAIN_OUTPUTS,
     HELI_OUTPUTS,
+    LOOP_OUTPUTS,
     NS,
     SENSOR_CONNECTIONS,
-    SENSOR_OUTPUTS,
     Case,
     InputStep,
     Instance,
@@ -47,16 +47,6 @@ from tools.libcosim_runner import (
 )
 
 TOL = 1e-9          # agreement where the algorithms coincide but the time grids do not
-CHAIN_OUTPUTS = (*HELI_OUTPUTS, *SENSOR_OUTPUTS)
-LOOP_OUTPUTS = ("heli.theta", "heli.phi", "heli.dtheta", "heli.dphi", "heli.omega1",
-                "heli.omega2", *SENSOR_OUTPUTS, *CONTROLLER_OUTPUTS)
-
-
-def controller_or_skip(fmus: dict[str, Path]) -> Path:
-    if "Controller" not in fmus:
-        pytest.skip("the closed loop needs Controller.fmu, which is not among the project's "
-                    "FMUs yet (the fmus fixture has no 'Controller')")
-    return fmus["Controller"]
 
 
 def orchestrate_or_skip() -> None:

@@ -452,6 +452,9 @@ HELI_OUTPUTS = tuple(f"heli.{v}" for v in (
     "E_kin", "E_pot", "E", "p_phi"))
 SENSOR_OUTPUTS = ("sensor.phi_meas", "sensor.theta_meas", "sensor.sample_index")
 CONTROLLER_OUTPUTS = ("ctrl.u1", "ctrl.u2")
+CHAIN_OUTPUTS = (*HELI_OUTPUTS, *SENSOR_OUTPUTS)
+LOOP_OUTPUTS = ("heli.theta", "heli.phi", "heli.dtheta", "heli.dphi", "heli.omega1",
+                "heli.omega2", *SENSOR_OUTPUTS, *CONTROLLER_OUTPUTS)
 
 # voltage steps on the open helicopter hanging at rest in its stable equilibrium: the arm
 # swings up to about -1.1 rad and back, the azimuth turns
