@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from orchestrate.scenario import Scenario, Validation
 
 FloatArray = NDArray[np.float64]
+Reference = tuple["Validation", Path, NDArray[np.void]]   # settings, file, its columns
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class ValidationResult:
         return self.run.ok and bool(self.checks) and all(c.passed for c in self.checks)
 
 
-def _reference(scenario: Scenario) -> tuple[Validation, Path, NDArray[np.void]]:
+def _reference(scenario: Scenario) -> Reference:
     from orchestrate.recorder import CsvError, read_csv
 
     validation = scenario.validation
@@ -104,11 +105,13 @@ def _columns(scenario: Scenario, validation: Validation, reference: NDArray[np.v
     return pairs
 
 
-def compare(scenario: Scenario, run: RunResult) -> list[SignalCheck]:
-    """Check every reference signal of the scenario against the run's result."""
+def compare(scenario: Scenario, run: RunResult,
+            loaded: Reference | None = None) -> list[SignalCheck]:
+    """Check every reference signal of the scenario against the run's result (loaded: the
+    scenario's reference when it was read already)."""
     from fmpy.util import validate_signal
 
-    validation, ref_path, reference = _reference(scenario)
+    validation, ref_path, reference = loaded or _reference(scenario)
     data = run.data
     recorded = tuple(data.dtype.names or ())
     t_ref = np.asarray(reference["time"], dtype=float)
@@ -203,10 +206,10 @@ def validate_scenario(scenario: Scenario | str | Path, out_dir: str | Path | Non
     from orchestrate.scenario import load_scenario
 
     scen = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
-    _reference(scen)                                   # user errors before running
+    reference = _reference(scen)                       # user errors before running
     run = run_scenario(scen, out_dir, plot=False)
     files: list[Path] = []
-    checks = compare(scen, run) if run.ok else []
+    checks = compare(scen, run, reference) if run.ok else []
     folder = run.out_dir
     stem = run.name or scen.source.name
     summary = folder / f"{stem}_validation.json"
