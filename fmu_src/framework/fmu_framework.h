@@ -87,8 +87,9 @@ void model_initialize_data(FmuInstance *inst, ModelData *d);
    fmi2ExitInitializationMode and after values are set in step mode. */
 fmi2Status model_validate(FmuInstance *inst, const ModelData *d);
 
-/* Compute calculated parameters and outputs from the current values (no side effects on
-   the state). Called before values are read whenever values were set. */
+/* Compute calculated parameters and outputs from the current values. Called before values
+   are read whenever values were set or time advanced (not before a step: a model whose step
+   needs values derived from the inputs derives them in model_do_step). */
 void model_calculate(FmuInstance *inst, ModelData *d);
 
 /* fmi2ExitInitializationMode: the inputs and parameters are final for time t. */

@@ -26,7 +26,6 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return fmu_error(inst, "fmi2DoStep: the step to %.12g goes beyond the stop time %.12g",
                          t + h, inst->s.stop_time);
     }
-    fmu_update_calculated(inst);
     inst->backup = inst->s.data;
     status = model_do_step(inst, &inst->s.data, t, h);
     if (status > fmi2Warning) {

@@ -71,9 +71,15 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 
 fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
-    /* the inputs are held over the step: a sample instant inside (t, t + h] takes them */
+    /* the inputs are held over the step: they are the sample at t when t is a sample
+       instant (set since the outputs were last read), and a sample instant inside
+       (t, t + h] takes them too */
+    int64_t k_start = sample_at(inst, d, t);
     int64_t k_end = sample_at(inst, d, t + h);
-    if (k_end > sample_at(inst, d, t)) {
+    if (is_sample_instant(inst, d, t)) {
+        capture(d, k_start);
+    }
+    if (k_end > k_start) {
         capture(d, k_end);
     }
     return fmi2OK;
