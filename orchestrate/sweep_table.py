@@ -86,12 +86,6 @@ def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[Sequence[Ce
     return path
 
 
-def read_csv_table(path: Path) -> list[dict[str, str]]:
-    """The table as text cells (for tests and small scripts)."""
-    with path.open(newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle))
-
-
 # ---- trajectories ------------------------------------------------------------------------------
 
 
