@@ -2,7 +2,7 @@
  * sensor -> ctrl -> heli, Gauss-Seidel) as a hand-written C master. It loads the three FMU
  * binaries with dlopen and makes exactly the FMI calls orchestrate makes on that scenario,
  * in the same order (docs/scenario.md, "Initialisation" and the step loop of
- * orchestrate/algorithms.py):
+ * orchestrate/run/algorithms.py):
  *
  *   per instance in listing order: fmi2Instantiate (visible false, logging on),
  *     fmi2SetupExperiment, fmi2SetReal/fmi2SetInteger of its parameters and start values;
@@ -87,7 +87,7 @@ typedef struct {
     double start, stop, step, tolerance;
     int tolerance_defined;
     long steps;
-    /* ctrl.theta_ref: square; ctrl.phi_ref: step (orchestrate/stimuli.py's formulas) */
+    /* ctrl.theta_ref: square; ctrl.phi_ref: step (orchestrate/scenario/stimuli.py's formulas) */
     double sq_period, sq_first, sq_second, sq_time, sq_duty;
     double st_time, st_before, st_after;
     Fmu fmu[N_FMUS];

@@ -10,7 +10,7 @@
 (b) the same, recording every 10th step, against the same floor;
 (c) the same as (a): the compiled step loop against orchestrate's step loop in Python (and
     benchmarks/floor.py, a hand-written Python loop of the same calls);
-(d) the same system exported to SSP (orchestrate.ssp.export_ssp) and run in libcosim;
+(d) the same system exported to SSP (orchestrate.results.ssp_export.export_ssp) and run in libcosim;
 (e) the helicopter alone against fmpy.simulate_fmu at the same step, instances kept alive;
 (f) right-hand-side evaluations of Helicopter.fmu per simulated second against scipy's
     DOP853 on helirig/reference/model.rhs at the tolerance that gives the same maximum error
@@ -147,7 +147,7 @@ def _closed_loop(fmus: dict[str, Path], stop: float, repeat: int, tmp: Path) -> 
 def bench_libcosim(fmus: dict[str, Path], stop: float, repeat: int, tmp: Path) -> Row:
     label = f"(d) the same system as SSP in libcosim, 1 ms x {stop:g} s: orchestrate / libcosim"
     try:
-        from orchestrate.ssp import export_ssp
+        from orchestrate.results.ssp_export import export_ssp
     except ImportError:
         return Row(label, skipped="orchestrate.ssp not available")
     try:

@@ -1,5 +1,8 @@
 """A co-simulation master for FMI 2.0 co-simulation FMUs, built on fmpy.
 
+Its folders follow the data flow, each stage importing only the ones before it:
+errors, paths < fmi < scenario < run < results < validation < control, sweep < cli.
+
 From Python::
 
     from orchestrate import run_scenario
@@ -23,20 +26,23 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from orchestrate.errors import FmuFailure, Location, UserError
-    from orchestrate.load import load_scenario
-    from orchestrate.runner import RunData, RunResult, run_scenario, run_system, simulate
-    from orchestrate.scenario import Scenario, scenario_from_dict
-    from orchestrate.system import Instances, System, build_system
+    from orchestrate.errors import Location, UserError
+    from orchestrate.fmi.names import FmuFailure
+    from orchestrate.results.files import RunResult, run_scenario, run_system
+    from orchestrate.run.runner import RunData, simulate
+    from orchestrate.run.system import Instances, System, build_system
+    from orchestrate.scenario.load import load_scenario
+    from orchestrate.scenario.schema import Scenario, scenario_from_dict
 
 # the public API, imported when first used (so that the command line, which imports
 # orchestrate.cli, builds its parser without loading the library)
 _HOMES = {
-    "FmuFailure": "errors", "Location": "errors", "UserError": "errors",
-    "RunData": "runner", "RunResult": "runner", "run_scenario": "runner",
-    "run_system": "runner", "simulate": "runner",
-    "Scenario": "scenario", "scenario_from_dict": "scenario", "load_scenario": "load",
-    "Instances": "system", "System": "system", "build_system": "system",
+    "FmuFailure": "fmi.names", "Location": "errors", "UserError": "errors",
+    "RunData": "run.runner", "RunResult": "results.files", "run_scenario": "results.files",
+    "run_system": "results.files", "simulate": "run.runner",
+    "Scenario": "scenario.schema", "scenario_from_dict": "scenario.schema",
+    "load_scenario": "scenario.load",
+    "Instances": "run.system", "System": "run.system", "build_system": "run.system",
 }
 
 __all__ = [

@@ -1,11 +1,13 @@
-"""The two kinds of failure the orchestrator reports, and the "did you mean" hint of the
+"""The user's mistakes as the orchestrator reports them, and the "did you mean" hint of the
 messages.
 
 * :class:`UserError`: something in the user's input is wrong (scenario file, FMU path,
   command-line argument). It carries the file, the place in it and the fix; the command line
   prints it as one message and exits with status 2, without a traceback.
-* :class:`FmuFailure`: an FMU answered a call with Discard, Error or Fatal during a run. The
-  run stops, the results recorded so far are kept, the command line exits with status 1.
+
+The other kind of failure, an FMU that answers a call with Discard, Error or Fatal during a
+run, is :class:`orchestrate.fmi.names.FmuFailure` (it speaks of FMI statuses): the run stops,
+the results recorded so far are kept, the command line exits with status 1.
 """
 
 from __future__ import annotations
@@ -14,10 +16,6 @@ import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-
-from orchestrate.fmi import Status, status_name
-
-PENDING = Status.PENDING
 
 
 @dataclass(frozen=True)
@@ -69,29 +67,3 @@ def close_matches(word: str, choices: Sequence[str]) -> str:
     if not found:
         return ""
     return "did you mean " + " or ".join(repr(f) for f in found) + "?"
-
-
-class FmuFailure(Exception):
-    """An FMU returned Discard, Error, Fatal or Pending (or could not be instantiated).
-    note: what the master made of it (e.g. why a discarded step was not retried)."""
-
-    def __init__(self, instance: str, function: str, status: int, time: float,
-                 log_line: str | None, note: str | None = None):
-        self.instance = instance
-        self.function = function
-        self.status = status
-        self.time = time
-        self.log_line = log_line
-        self.note = note
-        super().__init__(str(self))
-
-    def __str__(self) -> str:
-        said = (f"; the FMU said: {self.log_line}" if self.log_line
-                else "; the FMU logged no message")
-        text = (f"{self.instance}: {self.function} at t = {self.time!r} returned "
-                f"{status_name(self.status)}{said}")
-        if self.status == PENDING:
-            text += ("; asynchronous steps are not supported: orchestrate calls fmi2DoStep "
-                     "synchronously (canRunAsynchronuously is not used) and does not wait "
-                     "for a pending step")
-        return text + (f"; {self.note}" if self.note else "")

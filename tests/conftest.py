@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="session", autouse=True)
 def step_loop_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """Compiled step loops (orchestrate/ccompile.py) go to a cache folder of this session,
+    """Compiled step loops (orchestrate/run/loop/ccompile.py) go to a cache folder of this session,
     not the user's; subprocesses inherit it."""
     folder = tmp_path_factory.mktemp("orchestrate-cache")
     saved = os.environ.get("ORCHESTRATE_CACHE")

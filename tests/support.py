@@ -30,7 +30,8 @@ from fmpy.model_description import ModelDescription
 
 from helirig.fmubuild.compiler import fmi_headers
 from helirig.interop.case import Trajectory, mismatches
-from orchestrate import metrics, run_scenario, scenario_from_dict
+from orchestrate import run_scenario, scenario_from_dict
+from orchestrate.results import metrics
 
 Input = Callable[[float], dict[str, float]]
 ROOT = Path(__file__).resolve().parent.parent

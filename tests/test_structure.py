@@ -1,7 +1,9 @@
 """The Python code's structure: arrows one way. The import graph of orchestrate/ and helirig/
 (every import, function-local ones included) has no cycle; no module outside
 orchestrate/__main__.py edits sys.path; the command line builds its parser without loading
-the library."""
+the library; and orchestrate's stages import only the stages before them (the order
+docs/scenario.md gives: errors < fmi < scenario < run < results < validation < control,
+sweep, estimate < cli)."""
 
 from __future__ import annotations
 
@@ -27,11 +29,26 @@ def _modules() -> dict[str, Path]:
     return mods
 
 
-def _imports(name: str, path: Path, mods: dict[str, Path]) -> set[str]:
+def _type_only(tree: ast.Module) -> set[ast.AST]:
+    """The nodes inside `if TYPE_CHECKING:` blocks (imports for annotations, never run)."""
+    inside: set[ast.AST] = set()
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.If) and isinstance(node.test, ast.Name)
+                and node.test.id == "TYPE_CHECKING"):
+            for child in node.body:
+                inside.update(ast.walk(child))
+    return inside
+
+
+def _imports(name: str, path: Path, mods: dict[str, Path], *,
+             run_time_only: bool = False) -> set[str]:
     tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
+    skipped = _type_only(tree) if run_time_only else set()
     for node in ast.walk(tree):
+        if node in skipped:
+            continue
         targets: list[str] = []
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
@@ -85,10 +102,10 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 @pytest.mark.parametrize("package", PACKAGES)
 def test_no_import_cycle(package: str) -> None:
     mods = _modules()
-    assert "orchestrate.ssp.reader" in mods and "helirig" in mods
+    assert "orchestrate.scenario.ssp.reader" in mods and "helirig" in mods
     graph = {name: _imports(name, path, mods) for name, path in mods.items()}
     # the graph sees the edges that matter: the command line reaches the library lazily
-    assert "orchestrate.runner" in graph["orchestrate.cli.run"]
+    assert "orchestrate.results.files" in graph["orchestrate.cli.run"]
     inside = {n: {m for m in e if m.split(".")[0] == package} for n, e in graph.items()
               if n.split(".")[0] == package}
     cycle = _cycle(inside)
@@ -114,9 +131,9 @@ def test_the_parser_is_built_without_the_library() -> None:
             "print(' '.join(sorted(m for m in sys.modules if m.startswith('orchestrate'))))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, check=True).stdout.split()
-    # errors (UserError, exit 2) and the FMI status names it formats are all the CLI needs
+    # errors (UserError, exit 2) is all the CLI needs
     library = [m for m in out if not m.startswith("orchestrate.cli")
-               and m not in ("orchestrate", "orchestrate.errors", "orchestrate.fmi")]
+               and m not in ("orchestrate", "orchestrate.errors")]
     assert library == []
     assert "orchestrate.cli.sweep" in out
 
@@ -126,3 +143,63 @@ def test_orchestrate_does_not_import_the_project_namespace() -> None:
     reaching = {name: sorted(m for m in _imports(name, path, mods) if m.startswith("helirig"))
                 for name, path in mods.items() if name.startswith("orchestrate")}
     assert {n: r for n, r in reaching.items() if r} == {}
+
+
+# ---- orchestrate's stages ------------------------------------------------------------------
+
+# rank of each part of orchestrate: a module may import modules of its own rank or below
+# (within a rank the cycle test keeps the arrows one way); the package's __init__ (the lazy
+# public API) and __main__ stand above everything
+STAGES = {
+    "orchestrate.errors": 0, "orchestrate.paths": 0,
+    "orchestrate.fmi": 1,
+    "orchestrate.scenario": 2,
+    "orchestrate.run": 3,
+    "orchestrate.results": 4,
+    "orchestrate.validation": 5,
+    "orchestrate.control": 6, "orchestrate.sweep": 6, "orchestrate.estimate": 6,
+    "orchestrate.cli": 7, "orchestrate.__main__": 8, "orchestrate": 8,
+}
+
+
+def _stage(module: str) -> tuple[str, int]:
+    """The stage a module belongs to: the longest STAGES prefix of its dotted name."""
+    probe = module
+    while probe and probe not in STAGES:
+        probe = probe.rpartition(".")[0]
+    assert probe, f"{module} belongs to no stage: add its folder to STAGES"
+    return probe, STAGES[probe]
+
+
+def _stage_violations(graph: dict[str, set[str]]) -> list[str]:
+    out = []
+    for name, targets in sorted(graph.items()):
+        if not name.startswith("orchestrate"):
+            continue
+        stage, rank = _stage(name)
+        for target in sorted(targets):
+            if not target.startswith("orchestrate") or target == "orchestrate":
+                continue
+            other, other_rank = _stage(target)
+            if other_rank > rank:
+                out.append(f"{name} ({stage}) imports {target} ({other})")
+    return out
+
+
+def test_the_stage_check_finds_an_upward_import() -> None:
+    graph = {"orchestrate.run.system": {"orchestrate.results.layout"},
+             "orchestrate.results.layout": {"orchestrate.run.signals"},
+             "orchestrate.run.signals": set()}
+    assert _stage_violations(graph) == [
+        "orchestrate.run.system (orchestrate.run) imports orchestrate.results.layout "
+        "(orchestrate.results)"]
+
+
+def test_every_module_of_orchestrate_has_a_stage_and_imports_no_later_one() -> None:
+    mods = _modules()
+    graph = {name: _imports(name, path, mods, run_time_only=True)
+             for name, path in mods.items() if name.startswith("orchestrate")}
+    # the graph sees the edges that matter: a stage reaches the ones before it
+    assert "orchestrate.run.system" in graph["orchestrate.results.files"]
+    assert "orchestrate.fmi.fmu_io" in graph["orchestrate.run.system"]
+    assert _stage_violations(graph) == []

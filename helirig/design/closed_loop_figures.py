@@ -16,7 +16,8 @@ import numpy as np
 import yaml
 
 from helirig import ROOT
-from orchestrate import metrics, run_scenario, scenario_from_dict
+from orchestrate import run_scenario, scenario_from_dict
+from orchestrate.results import metrics
 
 THETA_STEPS = ((15.0, 0.0, -0.5), (30.0, -0.5, 0.0), (45.0, 0.0, -0.5))
 VARIANTS: dict[str, dict[str, Any]] = {

@@ -1,5 +1,5 @@
 """Figures of merit of a closed-loop run of :mod:`helirig.design.simulate`: the steps of the
-references (``orchestrate.metrics.step_response``: rise time between the interpolated 10 %
+references (``orchestrate.results.metrics.step_response``: rise time between the interpolated 10 %
 and 90 % crossings, overshoot, 2 % settling), tracking error, actuator use and the start.
 """
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from helirig.design.scenario import HALF_PERIOD, PHI_STEP, PHI_STEP_TIME, THETA_LOW, THETA_STOP, TS
 from helirig.design.simulate import Run
-from orchestrate.metrics import StepResponse, step_response
+from orchestrate.results.metrics import StepResponse, step_response
 
 
 @dataclass

@@ -25,9 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from orchestrate.load import load_scenario
     from orchestrate.paths import display_path
-    from orchestrate.ssp.export import export
+    from orchestrate.results.ssp_export import export
+    from orchestrate.scenario.load import load_scenario
 
     scenario = load_scenario(args.scenario)
     out = args.out if args.out is not None else Path.cwd() / f"{args.scenario.stem}.ssp"

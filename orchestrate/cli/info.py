@@ -13,7 +13,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from orchestrate.info import describe
+    from orchestrate.fmi.info import describe
 
     print(describe(args.fmu))
     return 0

@@ -24,9 +24,9 @@ def command(args: argparse.Namespace) -> int:
     import json
 
     from orchestrate.errors import Location, UserError
-    from orchestrate.panel_plot import plot_by_meaning
-    from orchestrate.report.folder import specs_of, wiring_of
-    from orchestrate.result_formats import ResultError, read_result
+    from orchestrate.results.formats import ResultError, read_result
+    from orchestrate.results.panel_plot import plot_by_meaning
+    from orchestrate.results.report.folder import specs_of, wiring_of
 
     try:
         data, signals = read_result(args.result)

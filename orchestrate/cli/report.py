@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def command(args: argparse.Namespace) -> int:
     from orchestrate.errors import Location, UserError
     from orchestrate.paths import display_path
-    from orchestrate.report.folder import ReportError, write_dir_report
+    from orchestrate.results.report.folder import ReportError, write_dir_report
 
     if not args.results.is_dir():
         raise UserError(f"{args.results} is not a folder", Location(args.results),

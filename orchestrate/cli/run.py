@@ -10,7 +10,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-POLICIES = ("catch-up", "skip", "fail")     # orchestrate.pacing.POLICIES
+POLICIES = ("catch-up", "skip", "fail")     # orchestrate.run.pacing.POLICIES
 
 DESCRIPTION = ("Run a scenario; results go to results/<scenario>/ unless output.dir or --out "
                "says otherwise.")
@@ -79,8 +79,8 @@ def console(level: str) -> Iterator[None]:
 
 
 def command(args: argparse.Namespace) -> int:
-    from orchestrate.pacing import Pacer
-    from orchestrate.runner import run_scenario
+    from orchestrate.results.files import run_scenario
+    from orchestrate.run.pacing import Pacer
 
     pacer = None if args.realtime is None else Pacer(args.realtime, args.overrun)
     with console(args.log_level):

@@ -74,9 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def command(args: argparse.Namespace) -> int:
-    from orchestrate.control.point import write_point
     from orchestrate.control.target import target
     from orchestrate.control.trim import trim
+    from orchestrate.scenario.point import write_point
 
     tgt = target(args.scenario, args.instance, args.finite_differences)
     fixed = dict(args.fix)

@@ -39,10 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def command(args: argparse.Namespace) -> int:
     import sys
 
-    from orchestrate.junit import write_junit
     from orchestrate.paths import display_path
-    from orchestrate.validate import table
-    from orchestrate.validation_suite import (
+    from orchestrate.validation.compare import table
+    from orchestrate.validation.junit import write_junit
+    from orchestrate.validation.suite import (
         Entry,
         exit_status,
         junit_suites,

@@ -3,7 +3,7 @@
 * :mod:`orchestrate.control.evaluator`: one FMU instance held at operating points (state
   derivatives and outputs at (x, u), their Jacobians from fmi2GetDirectionalDerivative or
   central differences), through Model Exchange or Co-Simulation.
-* :mod:`orchestrate.control.point`: operating points, their JSON files, and the point a
+* :mod:`orchestrate.scenario.point`: operating points, their JSON files, and the point a
   scenario starts from.
 * :mod:`orchestrate.control.trim`: Newton iteration for an equilibrium (``orchestrate trim``).
 * :mod:`orchestrate.control.linearize`: A, B, C, D, the zero-order-hold discretisation, JSON

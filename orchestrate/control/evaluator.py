@@ -30,8 +30,8 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from numpy.typing import NDArray
 
-from orchestrate.fmi import REAL
-from orchestrate.fmu_io import FmuModel, Variable, callback_functions, extract, remove_extracted
+from orchestrate.fmi.fmu_io import FmuModel, Variable, callback_functions, extract, remove_extracted
+from orchestrate.fmi.names import REAL
 
 FloatArray = NDArray[np.float64]
 FMU_LOG = logging.getLogger("orchestrate.fmu")

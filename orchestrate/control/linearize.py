@@ -1,6 +1,6 @@
 """Linearisation of an instance at an operating point: dx = A dx + B du, dy = C dx + D du.
 
-The point is an operating-point file (orchestrate.control.point) or the scenario's starting
+The point is an operating-point file (orchestrate.scenario.point) or the scenario's starting
 point (orchestrate.control.target). The matrices come from fmi2GetDirectionalDerivative, or
 central differences when the FMU provides none. With discrete=True, the zero-order-hold
 discretisation at the scenario's communication step h: [[Ad, Bd], [0, I]] = expm([[A, B],
@@ -26,10 +26,10 @@ from numpy.typing import NDArray
 
 from orchestrate.control.evaluator import EvaluationError
 from orchestrate.control.modes import Mode, format_modes, modes
-from orchestrate.control.point import OperatingPoint, read_point
 from orchestrate.control.target import Target, target
 from orchestrate.errors import Location, UserError
-from orchestrate.scenario import Scenario
+from orchestrate.scenario.point import OperatingPoint, read_point
+from orchestrate.scenario.schema import Scenario
 
 FloatArray = NDArray[np.float64]
 

@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.checks import declared_variables
 from orchestrate.control.evaluator import (
     EvaluationError,
     Evaluator,
@@ -25,13 +24,14 @@ from orchestrate.control.evaluator import (
     SetupError,
     interface,
 )
-from orchestrate.control.point import OperatingPoint
 from orchestrate.errors import Location, UserError, close_matches
-from orchestrate.fmu_io import Variable
-from orchestrate.load import load_scenario
-from orchestrate.scenario import ScalarValue, Scenario
-from orchestrate.stimuli import evaluate
-from orchestrate.system import InstanceDef, System, build_system
+from orchestrate.fmi.fmu_io import Variable
+from orchestrate.run.checks import declared_variables
+from orchestrate.run.system import InstanceDef, System, build_system
+from orchestrate.scenario.load import load_scenario
+from orchestrate.scenario.point import OperatingPoint
+from orchestrate.scenario.schema import ScalarValue, Scenario
+from orchestrate.scenario.stimuli import evaluate
 
 FloatArray = NDArray[np.float64]
 

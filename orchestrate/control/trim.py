@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.control.evaluator import FINITE_DIFFERENCES, EvaluationError
-from orchestrate.control.point import OperatingPoint
 from orchestrate.control.target import Target
 from orchestrate.errors import Location, UserError, close_matches
+from orchestrate.scenario.point import OperatingPoint
 
 FloatArray = NDArray[np.float64]
 TOLERANCE = 1e-9          # max |dx/dt| at a solution (in the derivatives' units)

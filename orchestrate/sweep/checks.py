@@ -13,9 +13,10 @@ from typing import Any
 from pydantic import BaseModel
 
 from orchestrate.errors import Location, UserError
-from orchestrate.load import load_scenario
-from orchestrate.scenario import Output, ScalarValue, Scenario
-from orchestrate.source import Source, parse_yaml, read_input_file
+from orchestrate.run.system import System, VarRef, build_system, models_of, resolve
+from orchestrate.scenario.load import load_scenario
+from orchestrate.scenario.schema import Output, ScalarValue, Scenario
+from orchestrate.scenario.source import Source, parse_yaml, read_input_file
 from orchestrate.sweep.spec import (
     SCHEMA,
     Integers,
@@ -31,7 +32,6 @@ from orchestrate.sweep.spec import (
     expand,
     parameter_stream,
 )
-from orchestrate.system import System, VarRef, build_system, models_of, resolve
 
 RESERVED_COLUMNS = ("run", "status", "error")
 

@@ -35,9 +35,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate import metrics as figures
-from orchestrate.errors import FmuFailure, UserError
-from orchestrate.runner import RunData, simulate
+from orchestrate.errors import UserError
+from orchestrate.fmi.names import FmuFailure
+from orchestrate.results import metrics as figures
+from orchestrate.run.runner import RunData, simulate
+from orchestrate.run.system import Instances, System
 from orchestrate.sweep.checks import Sweep
 from orchestrate.sweep.spec import (
     ExtremeMetric,
@@ -51,7 +53,6 @@ from orchestrate.sweep.spec import (
     StdMetric,
     StepMetric,
 )
-from orchestrate.system import Instances, System
 
 LOG = logging.getLogger("orchestrate.sweep")
 

@@ -1,5 +1,5 @@
 """The sweep file: its schema (pydantic), its part of the error messages (the shared
-translation is orchestrate.schema_errors; errors say ``sweep.yaml:12:5``, like scenario
+translation is orchestrate.scenario.schema_errors; errors say ``sweep.yaml:12:5``, like scenario
 files) and the expansion into runs (grid x samples). docs/sweeps.md documents every key.
 
 Runs are drawn here, once, on the client: the grid is a full factorial in file order (the
@@ -31,8 +31,8 @@ from pydantic import (
 )
 
 from orchestrate.errors import UserError, close_matches
-from orchestrate.scenario import ScalarValue
-from orchestrate.schema_errors import (
+from orchestrate.scenario.schema import ScalarValue
+from orchestrate.scenario.schema_errors import (
     SCALAR_TAGS,
     ErrorDict,
     FileSchema,
@@ -41,8 +41,8 @@ from orchestrate.schema_errors import (
     dotted,
     shown_input,
 )
-from orchestrate.schema_errors import description as field_description
-from orchestrate.source import Source
+from orchestrate.scenario.schema_errors import description as field_description
+from orchestrate.scenario.source import Source
 
 NAME_RE = r"^[A-Za-z_][A-Za-z0-9_]*$"
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.scenario import ScalarValue
+from orchestrate.scenario.schema import ScalarValue
 from orchestrate.sweep.execute import RunRecord
 from orchestrate.sweep.spec import Run
 

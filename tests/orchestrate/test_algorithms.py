@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from orchestrate import Instances, build_system, scenario_from_dict, simulate
-from orchestrate.runner import RunData
+from orchestrate.run.runner import RunData
 from tests.data.orchestrate import helpers
 
 

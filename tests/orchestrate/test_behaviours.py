@@ -13,7 +13,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from orchestrate.recorder import read_csv
+from orchestrate.run.recorder import read_csv
 from tests.data.orchestrate import helpers
 
 

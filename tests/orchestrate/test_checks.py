@@ -1,4 +1,4 @@
-"""orchestrate.checks: declared ranges, finiteness, Enumeration items, capability flags and
+"""orchestrate.run.checks: declared ranges, finiteness, Enumeration items, capability flags and
 the result size, checked before anything is instantiated (the rules of docs/scenario.md)."""
 
 from __future__ import annotations
@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from orchestrate.checks import (
+from orchestrate.errors import Location, UserError
+from orchestrate.fmi.fmu_io import read_model
+from orchestrate.run.checks import (
     Use,
     available_memory,
     check_capabilities,
@@ -16,8 +18,6 @@ from orchestrate.checks import (
     check_value,
     declared,
 )
-from orchestrate.errors import Location, UserError
-from orchestrate.fmu_io import read_model
 from tests.data.orchestrate import helpers
 
 HERE = Location(Path("s.yaml"), 3, 7)

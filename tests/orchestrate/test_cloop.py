@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from orchestrate import Instances, build_system, run_scenario, scenario_from_dict, simulate
-from orchestrate.runner import RunData
+from orchestrate.run.runner import RunData
 from tests.data.orchestrate import helpers
 from tests.support import example_scenario
 
@@ -265,7 +265,7 @@ def test_ctrl_c_on_the_command_line_exits_130_with_partial_results(
 
 def test_the_library_is_built_once_per_source(probe_fmu: Path, tmp_path: Path,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
-    from orchestrate import ccompile
+    from orchestrate.run.loop import ccompile
 
     monkeypatch.setenv("ORCHESTRATE_CACHE", str(tmp_path / "cache"))
     data = _probes(probe_fmu, "gauss-seidel")
@@ -315,7 +315,7 @@ def test_without_a_compiler_the_python_loop_runs_and_says_so_once(
 
 
 def test_validate_with_either_loop(fmus: dict[str, Path], tmp_path: Path) -> None:
-    from orchestrate.validate import validate_scenario
+    from orchestrate.validation.compare import validate_scenario
 
     helpers.needs(fmus, "Helicopter")
     path = ROOT / "scenarios" / "validation" / "helicopter_free_motion.yaml"

@@ -26,13 +26,13 @@ from orchestrate.control.evaluator import (
     MODEL_EXCHANGE,
 )
 from orchestrate.control.linearize import discretize_zoh, linearize, state_space
-from orchestrate.control.point import read_point, write_point
 from orchestrate.control.target import target
 from orchestrate.control.trim import trim
 from orchestrate.errors import UserError
-from orchestrate.recorder import read_csv
-from orchestrate.scenario import scenario_from_dict
-from orchestrate.system import build_system
+from orchestrate.run.recorder import read_csv
+from orchestrate.run.system import build_system
+from orchestrate.scenario.point import read_point, write_point
+from orchestrate.scenario.schema import scenario_from_dict
 
 # Table 1 of the model page (docs/model.md), and the closed forms of its equations
 P = dict(l1=0.1995, l2=0.1743, m_l=0.280, h=0.0298, m_w=0.158, l_w=0.090, m1=0.3792,

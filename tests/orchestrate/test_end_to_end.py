@@ -18,7 +18,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from orchestrate import run_scenario, scenario_from_dict
 from orchestrate.__main__ import main
-from orchestrate.recorder import read_csv
+from orchestrate.run.recorder import read_csv
 from tests.data.orchestrate import helpers
 
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from orchestrate import scenario_from_dict
-from orchestrate.estimate import half_step
-from orchestrate.recorder import read_csv
-from orchestrate.system import build_system
+from orchestrate.run.error_estimate import half_step
+from orchestrate.run.recorder import read_csv
+from orchestrate.run.system import build_system
 from tests.data.orchestrate import helpers
 
 

@@ -12,7 +12,7 @@ import fmpy
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from orchestrate.fmu_io import REAL, Slave, extract, read_model, remove_extracted
+from orchestrate.fmi.fmu_io import REAL, Slave, extract, read_model, remove_extracted
 from tests.data.orchestrate import helpers
 
 

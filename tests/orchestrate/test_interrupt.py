@@ -14,10 +14,10 @@ import pytest
 
 from orchestrate import Instances, build_system, scenario_from_dict, simulate
 from orchestrate.__main__ import main
-from orchestrate.cloop import CHUNK_FIRST
-from orchestrate.loop import CHUNK
-from orchestrate.recorder import read_csv
-from orchestrate.staging import Stimuli
+from orchestrate.run.loop.cloop import CHUNK_FIRST
+from orchestrate.run.loop.step_loop import CHUNK
+from orchestrate.run.recorder import read_csv
+from orchestrate.run.staging import Stimuli
 from tests.data.orchestrate import helpers
 
 

@@ -1,5 +1,5 @@
-"""JUnit XML (orchestrate.junit): one test case per signal per scenario, the error and the
-allowance in the failure message, in the layout pytest's own --junitxml writes (which
+"""JUnit XML (orchestrate.validation.junit): one test case per signal per scenario, the error and
+the allowance in the failure message, in the layout pytest's own --junitxml writes (which
 GitLab, Jenkins and GitHub test reporters read): checked against a file pytest writes."""
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from orchestrate.junit import Suite, check_case, error_case, junit_xml
-from orchestrate.validate import SignalCheck
+from orchestrate.validation.compare import SignalCheck
+from orchestrate.validation.junit import Suite, check_case, error_case, junit_xml
 
 
 def _check(column: str, error: float, margin: float, outliers: int | None) -> SignalCheck:

@@ -1,5 +1,5 @@
-"""Plots by meaning (orchestrate.layout, orchestrate.panel_plot): the panels of the closed
-loop's signals, stated panels, and step responses marked where a stimulus steps."""
+"""Plots by meaning (orchestrate.results.layout, orchestrate.results.panel_plot): the panels of the
+closed loop's signals, stated panels, and step responses marked where a stimulus steps."""
 
 from __future__ import annotations
 
@@ -10,18 +10,15 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from orchestrate.layout import (
-    PanelSpec,
-    Wiring,
-    check_panels,
+from orchestrate.results.layout import (
     default_panels,
     family,
     stated_panels,
     step_marks,
     steps_of,
 )
-from orchestrate.panel_plot import plot_panels
-from orchestrate.signals import Signal
+from orchestrate.results.panel_plot import plot_panels
+from orchestrate.run.signals import PanelSpec, Signal, Wiring, check_panels
 
 # the closed loop of scenarios/closed_loop.yaml: variables, units and causalities as in
 # modelDescription/*.toml, connections and stimuli as in the scenario

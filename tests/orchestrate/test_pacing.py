@@ -1,4 +1,4 @@
-"""Real-time pacing (orchestrate.pacing): the schedule, the over-run policies and the
+"""Real-time pacing (orchestrate.run.pacing): the schedule, the over-run policies and the
 figures, on a simulated clock, and once against the real one."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from orchestrate.pacing import Overrun, Pacer
+from orchestrate.run.pacing import Overrun, Pacer
 
 
 class FakeClock:

@@ -12,7 +12,7 @@ import pytest
 
 from orchestrate import run_scenario, scenario_from_dict
 from orchestrate.__main__ import main
-from orchestrate.recorder import POST, PRE, Column, Recorder, read_csv, write_csv
+from orchestrate.run.recorder import POST, PRE, Column, Recorder, read_csv, write_csv
 from tests.data.orchestrate import helpers
 
 

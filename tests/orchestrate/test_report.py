@@ -1,4 +1,4 @@
-"""report.html (orchestrate.report, report_dir, graph_svg, provenance): one self-contained
+"""report.html (orchestrate.results.report, report_dir, graph_svg, provenance): one self-contained
 page per run, checked as text and in a real browser (headless Chromium)."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import pytest
 from fmpy import read_model_description
 
 from helirig.interop.browser import check_page, chromium, screenshot
-from orchestrate.report.graph_svg import Node, system_svg
-from orchestrate.report.html import Image, Report, render
+from orchestrate.results.report.graph_svg import Node, system_svg
+from orchestrate.results.report.html import Image, Report, render
 from tests.data.orchestrate import helpers
 from tests.support import ROOT, controller_or_skip, scenario_file
 

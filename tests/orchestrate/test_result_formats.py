@@ -10,8 +10,8 @@ import pyarrow.parquet
 import pytest
 import scipy.io
 
-from orchestrate.result_formats import ResultError, matlab_field, read_result, write_result
-from orchestrate.signals import Signal
+from orchestrate.results.formats import ResultError, matlab_field, read_result, write_result
+from orchestrate.run.signals import Signal
 
 SIGNALS = [Signal("time", "s", "independent"), Signal("heli.theta", "rad"),
            Signal("ctrl.u1", "V"), Signal("heli.u1", "V", "input"),

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from orchestrate.cli.run import POLICIES as CLI_POLICIES
-from orchestrate.pacing import POLICIES
-from orchestrate.recorder import read_csv
-from orchestrate.result_formats import read_result
+from orchestrate.results.formats import read_result
+from orchestrate.run.pacing import POLICIES
+from orchestrate.run.recorder import read_csv
 from tests.data.orchestrate import helpers
 from tests.support import ROOT, scenario_file
 

@@ -11,8 +11,8 @@ import pytest
 
 from orchestrate.__main__ import main
 from orchestrate.errors import UserError
-from orchestrate.load import load_scenario
-from orchestrate.system import build_system
+from orchestrate.run.system import build_system
+from orchestrate.scenario.load import load_scenario
 from tests.data.orchestrate import helpers
 
 

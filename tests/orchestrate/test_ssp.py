@@ -34,7 +34,8 @@ from support import scenario_file
 
 from orchestrate import UserError, load_scenario, run_scenario, scenario_from_dict
 from orchestrate.__main__ import main
-from orchestrate.ssp import (
+from orchestrate.results.ssp_export import export_ssp
+from orchestrate.scenario.ssp import (
     NSMAP,
     ORC_TYPE,
     OSP_TYPE,
@@ -42,7 +43,6 @@ from orchestrate.ssp import (
     SSD,
     SSD_NAME,
     SSV,
-    export_ssp,
     load_ssp,
     schema_errors,
 )

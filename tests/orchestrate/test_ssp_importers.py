@@ -51,8 +51,9 @@ from helirig.interop.case import (
     mismatches,
 )
 from orchestrate import build_system, load_scenario, run_scenario
-from orchestrate.ssp import PARAMETER_SET, export_ssp
-from orchestrate.stimuli import evaluate
+from orchestrate.results.ssp_export import export_ssp
+from orchestrate.scenario.ssp import PARAMETER_SET
+from orchestrate.scenario.stimuli import evaluate
 
 ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrate.stimuli import (
+from orchestrate.scenario.stimuli import (
     ConstantStimulus,
     RampStimulus,
     SineStimulus,

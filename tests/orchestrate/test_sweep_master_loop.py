@@ -1,4 +1,4 @@
-"""The generated step loop (orchestrate/algorithms.py compile_loop) that every run, and so
+"""The generated step loop (orchestrate/run/algorithms.py compile_loop) that every run, and so
 every sweep run, goes through: the paths the other orchestrator tests do not reach: Jacobi
 with an instance that gets no inputs, values gathered with ndarray.take instead of element
 copies, rows recorded every n-th step when a run fails in between."""
@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from orchestrate import Instances, algorithms, build_system, scenario_from_dict, simulate
+from orchestrate import Instances, build_system, scenario_from_dict, simulate
+from orchestrate.run import algorithms
 
 
 def _run(data: dict, name: str = "loop", loop: str = "c"):  # type: ignore[no-untyped-def]

@@ -10,8 +10,8 @@ import pytest
 
 from orchestrate import build_system, scenario_from_dict
 from orchestrate.errors import Location, UserError
-from orchestrate.fmu_io import read_model
-from orchestrate.graph import Connection, VarRef, gauss_seidel_order
+from orchestrate.fmi.fmu_io import read_model
+from orchestrate.run.graph import Connection, VarRef, gauss_seidel_order
 from tests.data.orchestrate import helpers
 
 

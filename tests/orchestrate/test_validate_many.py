@@ -1,4 +1,4 @@
-"""Several validation scenarios in one call (orchestrate.validation_suite): one summary
+"""Several validation scenarios in one call (orchestrate.validation.suite): one summary
 table, the exit status over all of them, and JUnit XML with one test case per signal per
 scenario."""
 
@@ -9,8 +9,8 @@ from pathlib import Path
 
 import yaml
 
-from orchestrate.junit import junit_xml
-from orchestrate.validation_suite import (
+from orchestrate.validation.junit import junit_xml
+from orchestrate.validation.suite import (
     exit_status,
     junit_suites,
     scenario_files,

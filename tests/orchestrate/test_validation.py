@@ -15,7 +15,7 @@ import yaml
 from helirig.fmubuild.compiler import LINUX64
 from helirig.fmubuild.pipeline import INTERFACE_DIR, SOURCE_DIR, build_fmu
 from orchestrate import scenario_from_dict
-from orchestrate.validate import validate_scenario
+from orchestrate.validation.compare import validate_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 VALIDATION = ROOT / "scenarios" / "validation"
@@ -49,7 +49,7 @@ def test_reference_scenario_passes(name: str, fmus: dict[str, Path], tmp_path: P
 
 
 def _table(result: Any) -> str:
-    from orchestrate.validate import table
+    from orchestrate.validation.compare import table
 
     return table(result.checks)
 

@@ -1,6 +1,6 @@
-"""The FMI names (orchestrate/fmi.py) against the standard's header as fmpy ships it, and the
+"""The FMI names (orchestrate/fmi/names.py) against the standard's header as fmpy ships it, and the
 one rule that gives stimulus and start values the type of their variable
-(orchestrate/values.py)."""
+(orchestrate/scenario/values.py)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 
-from orchestrate.fmi import SlaveState, Status, as_status, failed, status_name
-from orchestrate.values import as_type, scalar_as_type
+from orchestrate.fmi.names import SlaveState, Status, as_status, failed, status_name
+from orchestrate.scenario.values import as_type, scalar_as_type
 
 
 def _fmi2_status_enum() -> list[str]:

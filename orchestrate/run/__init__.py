@@ -1,0 +1,22 @@
+"""The run stage.
+
+In: a validated scenario. Out: results in memory (:class:`~orchestrate.run.runner.RunData`:
+the recorded table, its columns, how the run ended), from one pass: the system is built and
+checked against its FMUs, the plan prepares every call, the step loop (generated as Python
+or C, ``loop/``) steps the instances, the recorder keeps the values.
+
+system          instances, variables, connections, the ``instance.variable`` resolver, live
+                instances
+graph           variable references, connections, Gauss-Seidel order, algebraic loops
+checks          checks before the run: declared ranges, capability flags, result size
+signals         a recorded column as plots and files see it; how output.plots name signals
+plan            value buses, prepared calls, the initialisation sequence
+algorithms      Gauss-Seidel, Jacobi, step multiples: their part of the loop
+staging         stimuli on the buses: their part of the loop
+recorder        preallocated results, their part of the loop, partial runs, CSV
+recovery        requested termination; checkpoints, rollback and retry of discarded steps
+pacing          real-time pacing
+runner          ``simulate``: a run as one pass
+error_estimate  the coupling-error estimate (``--error-estimate``): step/2, Richardson
+loop/           the step loop written in Python or C, compiled, run in chunks
+"""

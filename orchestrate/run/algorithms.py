@@ -1,0 +1,147 @@
+"""The master algorithms: fixed-step Gauss-Seidel and Jacobi, with step multiples.
+
+Communication points are t_k = start + k * step, computed from the integer k. Per macro
+step from t_k:
+
+* Gauss-Seidel: the instances step one after another in the system's order; just before its
+  fmi2DoStep each instance gets its inputs from the latest outputs (instances stepped earlier
+  in this macro step already show their values at t_k+1), and right after it its outputs are
+  read.
+* Jacobi (libcosim's fixed-step algorithm): every instance gets its inputs from the outputs
+  all instances had at t_k; then all step t_k -> t_k+1; then all outputs are read.
+  Direct-feedthrough outputs are not re-evaluated within the step.
+
+An instance with step multiple n steps from t_k with n * step at every k divisible by n (the
+last one shortened to end at the stop time); its inputs are set only then. Its outputs are
+read when its step is over (at the end of macro step k + n - 1, when the others reach its
+time) and hold until its next step is over: libcosim's decimation. Stimuli are sampled at
+t_k (zero-order hold) in both algorithms.
+
+The step loop is generated for each plan (loop.py); this module emits its part of a macro
+step: per instance the copies of its inputs and its fmi2Set<T> calls, its fmi2DoStep, its
+fmi2Get<T> calls, each guarded by the instance's step multiple, in the algorithm's order.
+Values move between ctypes views of the buses one by one; sets of more than COPY_LIMIT
+values gather them from the output bus with one ``ndarray.take`` (stimuli among them are
+then staged into the output bus first, staging.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from orchestrate.run.loop.loopsource import LoopWriter
+from orchestrate.run.plan import InstancePlan, Plan
+from orchestrate.run.recorder import PRE
+
+GAUSS_SEIDEL = "gauss-seidel"
+JACOBI = "jacobi"
+COPY_LIMIT = 6       # sets of up to this many values copy them one by one
+
+Part = Callable[[int], None]   # emits its lines at the given indent
+
+
+def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
+    i = inst.index
+    comp = w.bind(f"c{i}", inst.slave.component)
+    stimuli = plan.stimuli
+    for j, call in enumerate(inst.sets):
+        if w.one_by_one or len(call.sources) <= COPY_LIMIT:
+            for pos, slot in enumerate(call.sources):
+                source = stimuli.source(w, call.kind, slot) or w.output(call.kind, slot)
+                w.copy(indent, w.input(call.kind, call.lo + pos), source)
+        else:
+            stimuli.stage(call.kind, call.sources)
+            w.call(indent, w.bind(f"take{i}_{j}", plan.buses[(PRE, call.kind)].take),
+                   [w.bind(f"src{i}_{j}", call.source_index), "None",
+                    w.bind(f"dst{i}_{j}", call.target), "'clip'"])
+        w.checked_call(indent, i, call.name, w.bind(f"set{i}_{j}", call.function),
+                       [comp, w.bind(f"svr{i}_{j}", call.vrs), w.bind(f"sn{i}_{j}", call.n),
+                        w.bind(f"sp{i}_{j}", call.pointer)])
+
+
+def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
+    i = inst.index
+    comp = w.bind(f"c{i}", inst.slave.component)
+    h_c = w.bind(f"h{i}", inst.h)
+    if inst.multiple != 1:   # the last step of a multiple may end at the stop time
+        h_c = w.step_size(h_c, inst.k_last_full)
+    w.checked_call(indent, i, "fmi2DoStep", w.bind(f"step{i}", inst.slave.raw.do_step),
+                   [comp, w.time, h_c, w.true])
+
+
+def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
+    i = inst.index
+    comp = w.bind(f"c{i}", inst.slave.component)
+    for j, call in enumerate(inst.gets):
+        w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
+                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), w.bind(f"gn{i}_{j}", call.n),
+                        w.bind(f"gp{i}_{j}", call.pointer)])
+
+
+def _at_step_start(w: LoopWriter, inst: InstancePlan, indent: int, *parts: Part) -> None:
+    """The parts only at the macro steps where the instance's own step starts."""
+    if inst.multiple != 1:
+        indent = w.when(indent, f"k % {inst.multiple} == 0")
+    for part in parts:
+        part(indent)
+
+
+def _at_step_end(w: LoopWriter, inst: InstancePlan, indent: int, *parts: Part) -> None:
+    """The parts only at the macro steps where the instance's own step ends (it has reached
+    t_k+1): its outputs are passed on from then, as libcosim's decimation does."""
+    if inst.multiple != 1:
+        indent = w.when(indent, w.any_of(f"(k + 1) % {inst.multiple} == 0", "k == n_steps - 1"))
+    for part in parts:
+        part(indent)
+
+
+def emit_macro_step(w: LoopWriter, plan: Plan, indent: int) -> None:
+    """The algorithm's part of macro step k: every instance's sets, steps and gets."""
+    order = [plan.instances[p.index] for p in plan.order]
+
+    def sets(inst: InstancePlan) -> Part:
+        return lambda ind: _sets(w, plan, inst, ind)
+
+    def step(inst: InstancePlan) -> Part:
+        return lambda ind: _step(w, inst, ind)
+
+    def gets(inst: InstancePlan) -> Part:
+        return lambda ind: _gets(w, inst, ind)
+
+    if plan.system.algorithm == GAUSS_SEIDEL:
+        for inst in order:    # each instance: inputs from the latest outputs, step, outputs
+            _at_step_start(w, inst, indent, sets(inst), step(inst))
+            if inst.gets:
+                _at_step_end(w, inst, indent, gets(inst))
+    elif plan.system.algorithm == JACOBI:
+        for inst in order:    # every set, then every step, then every get
+            if inst.sets:
+                _at_step_start(w, inst, indent, sets(inst))
+        for inst in order:
+            _at_step_start(w, inst, indent, step(inst))
+        for inst in order:
+            if inst.gets:
+                _at_step_end(w, inst, indent, gets(inst))
+    else:  # pragma: no cover - the schema admits no other
+        raise ValueError(plan.system.algorithm)
+
+
+def macro_step(plan: Plan, t: float, h: float) -> None:
+    """One macro step t -> t + h of every instance outside the generated loop, in the
+    algorithm's order (the substeps of a retried step, recovery.py): stimuli sampled at t,
+    inputs gathered from the output bus. Systems with step multiples are not retried, so
+    every instance steps. FmuFailure when a call fails."""
+    plan.stimuli.set_at(t)
+    order = [plan.instances[p.index] for p in plan.order]
+    if plan.system.algorithm == GAUSS_SEIDEL:
+        for inst in order:
+            inst.set_inputs(plan.buses, t)
+            inst.do_step(t, h)
+            inst.get_outputs(t + h)
+    else:
+        for inst in order:
+            inst.set_inputs(plan.buses, t)
+        for inst in order:
+            inst.do_step(t, h)
+        for inst in order:
+            inst.get_outputs(t + h)

@@ -1,0 +1,262 @@
+"""Checks made before anything is instantiated, from the model descriptions and the scenario:
+the values a scenario sets (declared ranges, finiteness, Enumeration items, String rules), the
+capability flags against what the run will ask of each FMU, and the size of the result.
+
+Every finding is a :class:`UserError` (exit status 2): one message naming the place, the
+allowed values and the fix. The rules (docs/scenario.md, "Checks before the run"):
+
+* Real values must be finite; a value outside a declared ``min``/``max`` (of the variable or
+  of its declared type) is refused. Integer and Enumeration values likewise; an Enumeration
+  value is an item's name (text) or its integer value, and is set and recorded as the
+  integer. String values are text; String variables are never connected or recorded.
+* ``needsExecutionTool="true"``: refused (the master starts no tool).
+* ``canHandleVariableCommunicationStepSize="false"``: refused when the run would vary that
+  instance's step (the last step of a step multiple shortened to end at the stop time). A
+  discarded step is retried in halves only when every instance can vary its step (checked
+  when it happens: whether a step is discarded is not known before).
+* ``canBeInstantiatedOnlyOncePerProcess="true"``: refused when two instances use the FMU.
+  Sweeps run such systems in worker processes of their own.
+* The result must fit in memory: refused otherwise, with the size and the fix.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from orchestrate.errors import Location, UserError
+from orchestrate.fmi.fmu_io import FmuModel
+
+Value = bool | int | float | str
+
+REAL, INTEGER, BOOLEAN, STRING, ENUMERATION = (
+    "Real", "Integer", "Boolean", "String", "Enumeration")
+
+
+@dataclass(frozen=True)
+class Declared:
+    """What a model description declares about the values of one variable."""
+
+    type: str                              # Real, Integer, Boolean, String, Enumeration
+    min: float | None = None
+    max: float | None = None
+    type_name: str | None = None           # the declared type (Enumeration: its name)
+    items: tuple[tuple[str, int], ...] = ()   # Enumeration: (item name, value)
+
+
+def _number(text: object) -> float | None:
+    if text is None or text == "":
+        return None
+    try:
+        return float(str(text))
+    except ValueError:
+        return None
+
+
+def declared(model: FmuModel) -> dict[str, Declared]:
+    """Name -> declared type, range and Enumeration items of every variable of the model."""
+    out: dict[str, Declared] = {}
+    for mv in model.description.modelVariables:
+        kind = str(mv.type)
+        dtype = getattr(mv, "declaredType", None)
+        lo = _number(getattr(mv, "min", None))
+        hi = _number(getattr(mv, "max", None))
+        if dtype is not None:
+            lo = _number(getattr(dtype, "min", None)) if lo is None else lo
+            hi = _number(getattr(dtype, "max", None)) if hi is None else hi
+        items: tuple[tuple[str, int], ...] = ()
+        if kind == ENUMERATION and dtype is not None:
+            items = tuple((str(item.name), int(item.value)) for item in dtype.items)
+        out[str(mv.name)] = Declared(kind, lo, hi, None if dtype is None else str(dtype.name),
+                                     items)
+    return out
+
+
+_CACHE: dict[int, tuple[object, dict[str, Declared]]] = {}
+
+
+def declared_variables(model: FmuModel) -> dict[str, Declared]:
+    """declared(model), computed once per model description."""
+    key = id(model.description)
+    hit = _CACHE.get(key)
+    if hit is None or hit[0] is not model.description:
+        hit = (model.description, declared(model))
+        _CACHE[key] = hit
+    return hit[1]
+
+
+def _range_text(d: Declared) -> str:
+    lo = "-inf" if d.min is None else repr(d.min if d.type == REAL else int(d.min))
+    hi = "+inf" if d.max is None else repr(d.max if d.type == REAL else int(d.max))
+    return f"[{lo}, {hi}]"
+
+
+_PY_TYPES = {REAL: "a number", INTEGER: "an integer", BOOLEAN: "true or false",
+             STRING: "text"}
+
+
+def _type_ok(kind: str, d: Declared, value: Value) -> bool:
+    if kind == REAL:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind == INTEGER:   # Enumeration too: its value, or an item's name
+        return (isinstance(value, int) and not isinstance(value, bool)) or (
+            d.type == ENUMERATION and isinstance(value, str))
+    if kind == BOOLEAN:
+        return isinstance(value, bool)
+    return isinstance(value, str)
+
+
+def settable_value(kind: str, d: Declared, value: Value, ref: str,
+                   where: Location | None) -> Value:
+    """The value the master sets for ref, a variable of type kind (Real, Integer, Boolean,
+    String; Enumeration variables are Integer): the type, then check_value."""
+    if not _type_ok(kind, d, value):
+        article = "an" if kind[0] in "AEIOU" else "a"
+        raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not "
+                        f"{_PY_TYPES[kind]}", where, f"write {_PY_TYPES[kind]}")
+    return check_value(d, value, ref, where)
+
+
+def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> Value:
+    """The value the master sets for ref (an Enumeration item name becomes its integer);
+    UserError when it is not finite, outside the declared range or no Enumeration item.
+    The value's type was checked before (a number for Real, an integer for Integer...)."""
+    if d.type == ENUMERATION:
+        names = {name: v for name, v in d.items}
+        listing = ", ".join(f"{name} = {v}" for name, v in d.items) or "none declared"
+        if isinstance(value, str):
+            if value not in names:
+                close = difflib.get_close_matches(value, list(names), n=1)
+                hint = f"did you mean {close[0]!r}?" if close else ""
+                raise UserError(f"{ref} = {value!r} is no item of the enumeration "
+                                f"{d.type_name} ({listing})", where,
+                                (hint + " " if hint else "") + "write one of the item names "
+                                                               "or its integer value")
+            return names[value]
+        if d.items and isinstance(value, int) and value not in names.values():
+            raise UserError(f"{ref} = {value!r} is no value of the enumeration {d.type_name} "
+                            f"({listing})", where, "write one of the item names or values")
+    if d.type == REAL and isinstance(value, float) and not math.isfinite(value):
+        raise UserError(f"{ref} = {value!r} is not a finite number", where,
+                        "write a finite number"
+                        + (f" in {_range_text(d)}" if d.min is not None or d.max is not None
+                           else ""))
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if number and ((d.min is not None and value < d.min)
+                   or (d.max is not None and value > d.max)):
+        raise UserError(f"{ref} = {value!r} is outside the range the FMU declares, "
+                        f"{_range_text(d)}", where, f"choose a value in {_range_text(d)}")
+    return value
+
+
+# ---- capabilities -----------------------------------------------------------------------------
+
+
+class Use(NamedTuple):
+    """One instance of a system, as the capability checks see it."""
+
+    name: str
+    model: FmuModel
+    step_multiple: int
+    where: Location | None          # the instance's entry in the scenario
+
+
+def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
+    """UserError for a flag the run would violate (see the module docstring)."""
+    by_file: dict[object, list[Use]] = {}
+    for use in uses:
+        cs = use.model.description.coSimulation
+        fmu = use.model.path.name
+        if cs is None:   # pragma: no cover - fmu_io refuses Model Exchange-only FMUs
+            continue
+        if cs.needsExecutionTool:
+            raise UserError(f"instance {use.name!r}: {fmu} declares needsExecutionTool=\"true\" "
+                            f"(it runs only inside the tool it was exported from); orchestrate "
+                            f"does not start that tool", use.where,
+                            "export the FMU as a standalone co-simulation FMU (its own solver, "
+                            "no tool at run time)")
+        n = use.step_multiple
+        if not cs.canHandleVariableCommunicationStepSize and n > 1 and n_steps % n:
+            last = (n_steps % n) * step
+            raise UserError(f"instance {use.name!r}: {fmu} cannot vary its communication step "
+                            f"(canHandleVariableCommunicationStepSize=\"false\"), but with "
+                            f"step_multiple {n} its last step would be shortened to {last!r} s "
+                            f"to end at the stop time ({n_steps} steps are not a multiple "
+                            f"of {n})", use.where,
+                            f"choose experiment.stop so that the number of steps is a multiple "
+                            f"of {n}, or a step_multiple that divides {n_steps}")
+        if use.model.once_per_process:
+            by_file.setdefault(use.model.path, []).append(use)
+    for same in by_file.values():
+        if len(same) > 1:
+            names = ", ".join(repr(u.name) for u in same)
+            raise UserError(f"instances {names} use {same[0].model.path.name}, which can be "
+                            f"instantiated only once per process "
+                            f"(canBeInstantiatedOnlyOncePerProcess=\"true\")", same[1].where,
+                            "use one instance of this FMU per scenario (a sweep runs each such "
+                            "run in a worker process of its own)")
+
+
+# ---- result size ------------------------------------------------------------------------------
+
+# Bytes a recorded value costs at the peak of a run: the copy of the value buses per row
+# (recorder.py), the result array and the text of the CSV while it is written.
+BYTES_PER_VALUE = 96
+
+
+def available_memory() -> int:
+    """Bytes of memory available to this process (Linux: MemAvailable; else physical)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - no sysconf
+        return 1 << 34
+
+
+def size_text(n: float) -> str:
+    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n < 1024 or unit == "PiB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} EiB"  # pragma: no cover
+
+
+def _round_up(interval: float, step: float) -> float:
+    """The smallest of 1, 2, 5 x 10^n at or above interval that is a multiple of step
+    (else interval itself)."""
+    exponent = math.floor(math.log10(interval))
+    for e in (exponent, exponent + 1):
+        for m in (1, 2, 5):
+            nice = m * 10.0 ** e
+            if nice >= interval * (1 - 1e-12) and abs(nice / step - round(nice / step)) < 1e-9:
+                return nice
+    return interval
+
+
+def check_result_size(rows: int, columns: int, step: float, record_every: int,
+                      where: Location | None, budget: int | None = None,
+                      runs: int = 1) -> None:
+    """UserError when rows x columns recorded values (for `runs` runs held at once) would
+    not fit into the memory budget (default: half the available memory)."""
+    need = rows * columns * BYTES_PER_VALUE * runs
+    limit = available_memory() // 2 if budget is None else budget
+    if need <= limit:
+        return
+    fit = limit // (columns * BYTES_PER_VALUE * runs)     # rows that would fit
+    factor = math.ceil((rows - 1) / max(fit - 1, 1))
+    interval = _round_up(step * record_every * factor, step)
+    raise UserError(f"the result would hold {rows} rows x {columns} columns, about "
+                    f"{size_text(need)} in memory; {size_text(limit)} are available for it",
+                    where, f"record fewer rows or signals: output.interval: {interval:.6g} "
+                           f"(or larger), a shorter experiment, or fewer signals in "
+                           f"output.record")

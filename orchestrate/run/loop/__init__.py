@@ -1,0 +1,7 @@
+"""The step loop, generated for one system.
+
+In: a plan (prepared calls, buses) and the parts each concern (algorithm, staging,
+recorder) writes. Out: a loop that runs the steps chunk by chunk, written as Python
+(``loopsource``, ``step_loop``) or as C (``csource``), compiled by the system C compiler and
+cached by the hash of its source (``ccompile``), called through ctypes (``cloop``).
+"""

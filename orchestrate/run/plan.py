@@ -1,0 +1,334 @@
+"""What a run prepares before its first step: the value buses, one prepared get and set
+per FMU and type, the stimulus slots, the recorder; and the FMI initialisation sequence.
+
+Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
+
+* output bus (Real: float64, Integer/Boolean: int32): slot 0 of the Real bus is the time,
+  then each instance's region that its fmi2Get<T> fills in one call (connection sources and
+  recorded variables), then one slot per stimulus;
+* input bus: each instance's region that its fmi2Set<T> sends in one call (inputs set by the
+  master), gathered from the output bus (connection sources and stimulus slots alike).
+
+Per kind the output bus and the input bus are the two halves of one array (the recorder's
+``whole``), so that one copy of it records a row (see recorder.py); ``Plan.c_buses`` are
+ctypes views of the buses through which the step loop copies single values (algorithms.py).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from orchestrate.fmi.fmu_io import C_TRUE, RawFunction, Slave, Variable
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure
+from orchestrate.run.loop.loopsource import StepFailed
+from orchestrate.run.recorder import POST, PRE, Column, Recorder
+from orchestrate.run.staging import Stimuli
+from orchestrate.run.system import Connection, Instances, StimulusDef, System, VarRef
+from orchestrate.scenario.schema import ScalarValue
+
+TYPES = (REAL, INTEGER, BOOLEAN)
+CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
+
+
+class SetCall(NamedTuple):
+    """One prepared fmi2Set<T> of an instance: the values it sends sit in the input bus
+    at slots lo, lo+1, ...; each is gathered from an output-bus slot (`sources`)."""
+
+    name: str                            # "fmi2SetReal", ...
+    function: RawFunction
+    vrs: ctypes.Array[ctypes.c_uint]
+    n: ctypes.c_size_t
+    pointer: ctypes.c_void_p             # into the input bus at lo
+    kind: str                            # bus kind: 'real' or 'int'
+    lo: int
+    sources: tuple[int, ...]
+    source_index: NDArray[np.intp]       # the sources as an index array ...
+    target: NDArray[np.generic]          # ... for output_bus.take(source_index, None, target)
+
+
+class GetCall(NamedTuple):
+    """One prepared fmi2Get<T> of an instance, into its region of the output bus."""
+
+    name: str                            # "fmi2GetReal", ...
+    function: RawFunction
+    vrs: ctypes.Array[ctypes.c_uint]
+    n: ctypes.c_size_t
+    pointer: ctypes.c_void_p
+
+
+def _bus(kind: str) -> str:
+    return "real" if kind == REAL else "int"
+
+
+@dataclass
+class InstancePlan:
+    index: int
+    name: str
+    slave: Slave
+    sets: tuple[SetCall, ...]
+    gets: tuple[GetCall, ...]
+    multiple: int
+    h: ctypes.c_double
+    k_last_full: int     # last macro index k whose step of `multiple` ends by the stop time
+
+    def check(self, name: str, status: int, t: float) -> None:
+        self.slave.check(name, status, t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep(t, h) outside the step loop (a retried step)."""
+        self.check("fmi2DoStep", self.slave.raw.do_step(
+            self.slave.component, ctypes.c_double(t), ctypes.c_double(h), C_TRUE), t)
+
+    def set_inputs(self, buses: dict[tuple[str, str], NDArray[np.generic]], t: float) -> None:
+        """Gather the inputs from the output bus and set them (outside the step loop)."""
+        for call in self.sets:
+            buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
+                                                call.pointer), t)
+
+    def get_outputs(self, t: float) -> None:
+        for call in self.gets:
+            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
+                                                call.pointer), t)
+
+
+@dataclass
+class Plan:
+    system: System
+    instances: list[InstancePlan]          # listing order
+    order: list[InstancePlan]              # Gauss-Seidel order (also initialisation order)
+    buses: dict[tuple[str, str], NDArray[np.generic]]   # (PRE|POST, real|int) -> bus
+    c_buses: dict[tuple[str, str], CBus]   # ctypes views of the same buses
+    stimuli: Stimuli
+    recorder: Recorder
+    t: ctypes.c_double = field(default_factory=ctypes.c_double)
+
+    def failure(self, exc: StepFailed) -> FmuFailure:
+        """The FmuFailure of a call that failed in the step loop."""
+        return self.instances[exc.index].slave.failure(exc.function, exc.status,
+                                                       self.system.time(exc.k))
+
+    def inputs_at_stop(self) -> None:
+        """The input bus as the master would set it at the stop time (stimuli sampled
+        there, connected inputs from the last outputs), without calling the FMUs: the last
+        row's inputs."""
+        self.stimuli.set_at(self.system.time(self.system.n_steps))
+        for inst in self.instances:
+            for call in inst.sets:
+                self.buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+
+
+def _pointer(bus: NDArray[np.generic], lo: int) -> ctypes.c_void_p:
+    return ctypes.c_void_p(int(bus.ctypes.data) + lo * bus.itemsize)
+
+
+def _start(var: Variable) -> float | int:
+    value = var.start_value
+    return 0 if value is None else int(value) if isinstance(value, bool) else value
+
+
+@dataclass
+class _Layout:
+    """Slots of every variable on the buses (counted before the buses exist)."""
+
+    out_slot: dict[VarRef, int] = field(default_factory=dict)
+    in_slot: dict[VarRef, int] = field(default_factory=dict)
+    out_size: dict[str, int] = field(default_factory=lambda: {"real": 1, "int": 0})
+    in_size: dict[str, int] = field(default_factory=lambda: {"real": 0, "int": 0})
+    gets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
+    sets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
+    stim_slot: dict[VarRef, int] = field(default_factory=dict)
+
+    def take_out(self, ref: VarRef, kind: str) -> None:
+        self.out_slot[ref] = self.out_size[_bus(kind)]
+        self.out_size[_bus(kind)] += 1
+
+    def take_in(self, ref: VarRef, kind: str) -> None:
+        self.in_slot[ref] = self.in_size[_bus(kind)]
+        self.in_size[_bus(kind)] += 1
+
+
+def _layout(system: System) -> _Layout:
+    lay = _Layout()
+    sources = {c.src for c in system.connections}
+    recorded = set(system.record)
+    for name, inst in system.instances.items():
+        lay.gets[name] = {t: [] for t in TYPES}
+        lay.sets[name] = {t: [] for t in TYPES}
+        for var in inst.model.variables.values():
+            ref = VarRef(name, var.name)
+            if var.type == STRING:
+                continue
+            if ref in system.inputs_set:
+                lay.sets[name][var.type].append(var)
+            elif ref in sources or ref in recorded:
+                lay.gets[name][var.type].append(var)
+        for kind in TYPES:
+            for var in lay.gets[name][kind]:
+                lay.take_out(VarRef(name, var.name), kind)
+            for var in lay.sets[name][kind]:
+                lay.take_in(VarRef(name, var.name), kind)
+    for s in system.stimuli:
+        lay.stim_slot[s.target] = lay.out_size[_bus(s.variable.type)]
+        lay.out_size[_bus(s.variable.type)] += 1
+    return lay
+
+
+def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
+    driver: Connection | StimulusDef = system.inputs_set[ref]
+    if isinstance(driver, StimulusDef):
+        return lay.stim_slot[ref]
+    return lay.out_slot[driver.src]
+
+
+def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
+               buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
+    calls: list[SetCall] = []
+    for kind in TYPES:
+        variables = lay.sets[name][kind]
+        if not variables:
+            continue
+        refs = [VarRef(name, v.name) for v in variables]
+        lo = lay.in_slot[refs[0]]
+        bus_in = buses[(POST, _bus(kind))]
+        sources = tuple(_source_slot(system, lay, r) for r in refs)
+        calls.append(SetCall(
+            name=f"fmi2Set{kind}", function=slave.raw.set[kind],
+            vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
+            n=ctypes.c_size_t(len(refs)), pointer=_pointer(bus_in, lo), kind=_bus(kind),
+            lo=lo, sources=sources, source_index=np.array(sources, dtype=np.intp),
+            target=bus_in[lo:lo + len(refs)]))
+    return tuple(calls)
+
+
+def _get_calls(lay: _Layout, name: str, slave: Slave,
+               buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[GetCall, ...]:
+    calls: list[GetCall] = []
+    for kind in TYPES:
+        variables = lay.gets[name][kind]
+        if not variables:
+            continue
+        lo = lay.out_slot[VarRef(name, variables[0].name)]
+        calls.append(GetCall(
+            name=f"fmi2Get{kind}", function=slave.raw.get[kind],
+            vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
+            n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo)))
+    return tuple(calls)
+
+
+def _columns(system: System, lay: _Layout) -> list[Column]:
+    columns = [Column("time", REAL, PRE, 0, "s", "independent")]
+    for ref in system.record:
+        var = system.variable(ref)
+        if ref in lay.in_slot:
+            columns.append(Column(str(ref), var.type, POST, lay.in_slot[ref], var.unit,
+                                  var.causality))
+        else:
+            columns.append(Column(str(ref), var.type, PRE, lay.out_slot[ref], var.unit,
+                                  var.causality))
+    return columns
+
+
+def row_times(system: System) -> NDArray[np.float64]:
+    """The time of each row of a complete run: every record_every-th communication point
+    and the stop."""
+    rows = -(-system.n_steps // system.record_every) + 1
+    k = np.minimum(np.arange(rows) * system.record_every, system.n_steps)
+    times = system.start + k * system.step
+    times[-1] = system.time(system.n_steps)
+    return times
+
+
+def _buses(sizes: dict[str, tuple[int, int]]) -> tuple[
+        dict[str, NDArray[np.generic]], dict[tuple[str, str], NDArray[np.generic]],
+        dict[tuple[str, str], CBus]]:
+    """Per kind one array, its output half and input half, and ctypes views of both."""
+    whole: dict[str, NDArray[np.generic]] = {
+        "real": np.zeros(sum(sizes["real"]), dtype=np.float64),
+        "int": np.zeros(sum(sizes["int"]), dtype=np.int32)}
+    buses: dict[tuple[str, str], NDArray[np.generic]] = {}
+    c_buses: dict[tuple[str, str], CBus] = {}
+    for kind, (n_out, n_in) in sizes.items():
+        buses[(PRE, kind)] = whole[kind][:n_out]
+        buses[(POST, kind)] = whole[kind][n_out:]
+        ctype = ctypes.c_double if kind == "real" else ctypes.c_int
+        memory = memoryview(whole[kind])  # type: ignore[arg-type]  # ctypes views share it
+        c_buses[(PRE, kind)] = (ctype * n_out).from_buffer(memory)
+        c_buses[(POST, kind)] = (ctype * n_in).from_buffer(memory, n_out * memory.itemsize)
+    return whole, buses, c_buses
+
+
+def _stimuli(system: System, lay: _Layout,
+             buses: dict[tuple[str, str], NDArray[np.generic]]) -> Stimuli:
+    by_kind: dict[str, list[StimulusDef]] = {"real": [], "int": []}
+    for s in sorted(system.stimuli, key=lambda s: lay.stim_slot[s.target]):
+        by_kind[_bus(s.variable.type)].append(s)
+    views: dict[str, NDArray[np.generic]] = {}
+    for kind, stims in by_kind.items():
+        if stims:
+            lo = lay.stim_slot[stims[0].target]
+            views[kind] = buses[(PRE, kind)][lo:lo + len(stims)]
+    return Stimuli(by_kind=by_kind, views=views, start=system.start, step=system.step,
+                   slots={kind: [lay.stim_slot[s.target] for s in stims]
+                          for kind, stims in by_kind.items()})
+
+
+def build_plan(system: System, live: Instances) -> Plan:
+    """The buses (holding the start values), the prepared calls of every instance, the
+    stimuli and the recorder of one run."""
+    lay = _layout(system)
+    whole, buses, c_buses = _buses({
+        "real": (lay.out_size["real"], max(lay.in_size["real"], 1)),
+        "int": (max(lay.out_size["int"], 1), max(lay.in_size["int"], 1))})
+    for ref, slot in lay.out_slot.items():
+        var = system.variable(ref)
+        buses[(PRE, _bus(var.type))][slot] = _start(var)
+    for ref, slot in lay.in_slot.items():
+        var = system.variable(ref)
+        buses[(POST, _bus(var.type))][slot] = _start(var)
+    plans: dict[str, InstancePlan] = {}
+    for index, (name, inst) in enumerate(system.instances.items()):
+        slave = live.slaves[name]
+        n = inst.step_multiple
+        plans[name] = InstancePlan(
+            index=index, name=name, slave=slave,
+            sets=_set_calls(system, lay, name, slave, buses),
+            gets=_get_calls(lay, name, slave, buses), multiple=n,
+            h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n)
+    times = row_times(system)
+    recorder = Recorder(_columns(system, lay), len(times), buses, times=times,
+                        every=system.record_every, whole=whole)
+    return Plan(system=system, instances=list(plans.values()),
+                order=[plans[n] for n in system.order], buses=buses, c_buses=c_buses,
+                stimuli=_stimuli(system, lay, buses), recorder=recorder)
+
+
+def initialize(plan: Plan, values: dict[str, list[tuple[Variable, ScalarValue]]]) -> None:
+    """FMI 2.0 initialisation of every instance: set up the experiment, set parameters and
+    start values, initialisation mode, one pass in Gauss-Seidel order setting inputs
+    (connections and stimuli at the start time) and getting outputs, exit, outputs again."""
+    system = plan.system
+    t0 = system.start
+    for inst in plan.instances:
+        inst.slave.setup(system.tolerance, t0, system.stop)
+        inst.slave.set_values(values[inst.name], t0)
+    for inst in plan.instances:
+        inst.slave.enter_initialization(t0)
+    plan.stimuli.set_at(t0)
+    for inst in plan.order:
+        inst.set_inputs(plan.buses, t0)
+        inst.get_outputs(t0)
+    for inst in plan.instances:
+        inst.slave.exit_initialization(t0)
+    for inst in plan.order:
+        inst.get_outputs(t0)
+
+
+def result_columns(system: System) -> list[Column]:
+    """The columns a run of the system records (without instantiating anything)."""
+    return _columns(system, _layout(system))

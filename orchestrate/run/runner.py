@@ -1,0 +1,186 @@
+"""Running a system: the run itself as one pass (``simulate``: plan -> step loop -> recorder
+-> RunData, on instances kept alive for repeated runs). Writing its files is
+:mod:`orchestrate.results.files` (``run_system``, ``run_scenario``)."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from orchestrate.fmi.names import FmuFailure, Status
+from orchestrate.run.loop.loopsource import Interrupted, StepFailed
+from orchestrate.run.loop.step_loop import step_loop
+from orchestrate.run.pacing import Overrun, Pacer, PaceStats
+from orchestrate.run.plan import build_plan, initialize
+from orchestrate.run.recorder import DTYPES, Column
+from orchestrate.run.recovery import MAX_DEPTH, Recovery, Termination, termination
+from orchestrate.run.system import Instances, System
+from orchestrate.scenario.schema import ScalarValue
+
+LOG = logging.getLogger("orchestrate")
+
+
+@dataclass
+class RunData:
+    """What one run produced, before anything is written to files."""
+
+    data: NDArray[np.void]              # structured array: "time", then "inst.var" fields
+    columns: list[Column]
+    failure: FmuFailure | None = None
+    interrupted: bool = False
+    steps: int = 0                      # communication steps completed
+    simulated_time: float = 0.0
+    wall_time: float = 0.0
+    loop: str = "c"                     # the step loop that ran: "c" or "python"
+    loop_note: str | None = None        # why the Python loop ran when "c" was asked for
+    init_seconds: float = 0.0           # the FMI initialisation
+    loop_seconds: float = 0.0           # the step loop (stimuli sampled per chunk included)
+    pacing: PaceStats | None = None     # with real-time pacing
+    overrun: Overrun | None = None      # the run stopped on a real-time over-run (policy fail)
+    termination: Termination | None = None   # an instance ended the run (a success)
+    retries: int = 0                    # discarded macro steps retried successfully
+    warnings: dict[str, dict[str, int]] = field(default_factory=dict)  # inst -> fn -> count
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None and not self.interrupted and self.overrun is None
+
+    @property
+    def timing(self) -> dict[str, float | int | str]:
+        """As the JSON result gives it."""
+        return {"loop_seconds": self.loop_seconds, "init_seconds": self.init_seconds,
+                "steps": self.steps, "loop": self.loop}
+
+    @property
+    def status(self) -> str:
+        """completed, terminated (by an instance), interrupted or failed."""
+        if self.interrupted:
+            return "interrupted"
+        if not self.ok:
+            return "failed"
+        return "terminated" if self.termination is not None else "completed"
+
+
+def empty_data(columns: list[Column]) -> NDArray[np.void]:
+    return np.zeros(0, dtype=[(c.name, DTYPES[c.type]) for c in columns])
+
+
+class _NoProgress:
+    """No bar. (Even a disabled tqdm takes a multiprocessing lock, a semaphore that leaks
+    when the process is killed: a sweep worker, for instance.)"""
+
+    def update(self, n: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(system: System, enabled: bool) -> tqdm[None] | _NoProgress:
+    if not enabled:
+        return _NoProgress()
+    return tqdm(total=system.n_steps, unit="step", delay=1.0, leave=False, file=sys.stderr,
+                disable=None, desc=system.name, dynamic_ncols=True)
+
+
+def simulate(system: System, live: Instances,
+             overrides: Mapping[str, ScalarValue] | None = None,
+             progress: bool = False, pacer: Pacer | None = None, loop: str = "c"
+             ) -> RunData:
+    """One run of an already validated system on live instances (fmi2Reset first when the
+    instances ran before). overrides: {'inst.var': value} for parameters and start values.
+    An FMU failure does not raise: the rows up to the last completed communication point
+    are returned with RunData.failure set. pacer: hold every communication point to the
+    wall clock (orchestrate.run.pacing); an over-run under its fail policy stops the run like an
+    FMU failure (RunData.overrun). loop: the step loop, "c" (compiled; the Python loop when
+    no C compiler is found) or "python".
+
+    One pass: plan (buses, prepared calls, stimuli, recorder) -> compiled loop ->
+    initialisation, the loop, the last row -> the recorder's rows -> the result."""
+    live.prepare_run()
+    for slave in live.slaves.values():
+        slave.warnings.clear()
+    plan = build_plan(system, live)
+    values = system.with_values(overrides or {})
+    stepper, note = step_loop(plan, loop)
+    rec = plan.recorder
+    recovery = Recovery(plan)
+    for slave in live.slaves.values():
+        slave.log.discards_expected = recovery.active
+    retry = recovery if recovery.active else None
+    failure: FmuFailure | None = None
+    ended: Termination | None = None
+    overrun: Overrun | None = None
+    interrupted = False
+    k, begun = 0, False   # where the run stopped: before macro step k, or inside it (begun)
+    paced = [0]           # macro steps completed, for the pacer
+    wall = time.perf_counter()
+    marks = [wall]        # start, initialised, loop over
+    bar = _progress(system, progress)
+
+    def paced_step(n: int) -> None:
+        bar.update(n)
+        paced[0] += n
+        assert pacer is not None
+        pacer.wait(system.time(paced[0]))
+
+    try:
+        initialize(plan, values)
+        rec.start(system.start)
+        marks.append(time.perf_counter())
+        if pacer is None:
+            stepper.run(bar.update, recovery=retry)
+        else:
+            pacer.start(system.start)
+            stepper.run(paced_step, chunk=1, recovery=retry)
+        marks.append(time.perf_counter())
+        k = system.n_steps
+        plan.inputs_at_stop()
+        rec.complete()
+    except StepFailed as exc:
+        k, begun = exc.k, True
+        ended = termination(plan, exc)
+        if ended is None:
+            failure = plan.failure(exc)
+            if exc.status == Status.DISCARD and exc.function == "fmi2DoStep":
+                lst = plan.instances[exc.index].slave.last_successful_time()
+                failure.note = ("" if lst is None else f"its last successful time {lst!r}; ") + (
+                    f"not retried: {recovery.blocker}" if recovery.blocker
+                    else f"discarded also with {2 ** MAX_DEPTH} substeps")
+    except FmuFailure as exc:      # in the initialisation
+        failure = exc
+    except Interrupted as exc:
+        k, begun = exc.k, exc.begun
+        interrupted = True
+    except Overrun as exc:
+        k, overrun = paced[0], exc
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+        if len(marks) == 2:   # stopped in the loop
+            marks.append(time.perf_counter())
+        recovery.close()
+    rec.stopped(k, begun)
+    for problem in live.terminate(system.time(k)):
+        LOG.warning("%s", problem)
+    wall = time.perf_counter() - wall
+    if ended is not None:
+        LOG.info("%s", ended)
+    warnings = {name: dict(sorted(slave.warnings.items()))
+                for name, slave in live.slaves.items() if slave.warnings}
+    return RunData(data=rec.result(), columns=rec.columns, failure=failure,
+                   interrupted=interrupted, steps=k, wall_time=wall,
+                   simulated_time=system.time(k) - system.start,
+                   pacing=None if pacer is None else pacer.stats(), overrun=overrun,
+                   termination=ended, retries=recovery.retries, warnings=warnings,
+                   loop=stepper.kind, loop_note=note,
+                   init_seconds=marks[1] - marks[0] if len(marks) > 1 else 0.0,
+                   loop_seconds=marks[2] - marks[1] if len(marks) > 2 else 0.0)
