@@ -10,7 +10,7 @@ What fmpy offers and how it is used:
   objects taken from the library fmpy loaded (``FMU2Slave.dll``) with all arguments prepared
   as ctypes objects once: fmpy's per-call wrappers convert their arguments on every call and
   cost about three times the call itself. ``FMU2Slave.dll`` and ``FMU2Slave.component`` are
-  not documented fmpy API; tests/orchestrate/test_fmu_io.py pins them for the installed fmpy.
+  not documented fmpy API; tests/orchestrate/fmi/test_fmu_io.py pins them for the installed fmpy.
 * FMU log messages: one ctypes logger callback for every instance (``componentEnvironment``
   tells the instances apart), behind fmpy's native proxy ``fmpy.logging.addLoggerProxy``
   that formats the variadic message; forwarded to Python logging as ``orchestrate.fmu``.

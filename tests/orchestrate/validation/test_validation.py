@@ -17,7 +17,7 @@ from helirig.fmubuild.pipeline import INTERFACE_DIR, SOURCE_DIR, build_fmu
 from orchestrate import scenario_from_dict
 from orchestrate.validation.compare import validate_scenario
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 VALIDATION = ROOT / "scenarios" / "validation"
 SCENARIOS = sorted(p.stem for p in VALIDATION.glob("*.yaml"))
 

@@ -55,7 +55,7 @@ from orchestrate.results.ssp_export import export_ssp
 from orchestrate.scenario.ssp import PARAMETER_SET
 from orchestrate.scenario.stimuli import evaluate
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 TOL = 1e-9
 OPEN = ("heli.phi", "heli.dphi", "heli.theta", "heli.dtheta", "heli.omega1", "heli.omega2",
         "heli.F1", "heli.E")

@@ -1,7 +1,7 @@
 """Ctrl-C during a run: the run stops where it is, keeps every row completed before, and
 the command line exits with 130 after writing them. The interrupt is raised where a real
 Ctrl-C lands between two chunks of the step loop (while the next chunk's stimuli are
-evaluated), in the Python loop and in the compiled one (tests/orchestrate/test_cloop.py
+evaluated), in the Python loop and in the compiled one (tests/orchestrate/run/test_cloop.py
 also sends a real SIGINT)."""
 
 from __future__ import annotations

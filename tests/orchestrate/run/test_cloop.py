@@ -24,7 +24,7 @@ from orchestrate.run.runner import RunData
 from tests.data.orchestrate import helpers
 from tests.support import example_scenario
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 EXAMPLES = [p for p in sorted([*(ROOT / "scenarios").glob("*.yaml"),
                               *(ROOT / "scenarios" / "validation").glob("*.yaml")])
             if "fmus" in yaml.safe_load(p.read_text(encoding="utf-8"))]   # not the sweeps
@@ -160,7 +160,7 @@ def _discarder_loop(fmus: dict[str, Path], second: str = "Warner",
                                   "not-retried"])
 def test_rollback_termination_and_warnings_are_the_same(test_fmus: dict[str, Path],
                                                         case: str) -> None:
-    """The behaviours of tests/orchestrate/test_behaviours.py, each run by both loops."""
+    """The behaviours of tests/orchestrate/run/test_behaviours.py, each run by both loops."""
     if case.startswith("retried"):
         data = _discarder_loop(test_fmus, parameters={"u_max": 10.0})
         data["algorithm"] = case.removeprefix("retried-")

@@ -559,7 +559,7 @@ def test_control_design_doc_runs_as_written(fmus, tmp_path):
     """Every command and code block of docs/control_design.md, in order, in a folder laid
     out like the repository (build/ with the FMUs, scenarios/); each output block equals
     what its block prints."""
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     text = (root / "docs" / "control_design.md").read_text(encoding="utf-8")
     (tmp_path / "build").mkdir()
     for fmu in fmus.values():

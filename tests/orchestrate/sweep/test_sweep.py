@@ -25,7 +25,7 @@ from orchestrate.__main__ import main
 from orchestrate.errors import UserError
 from orchestrate.sweep import expand, load_sweep, parameter_stream, run_sweep
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 METRICS = [
     {"name": "theta_rms", "kind": "rms_error", "signal": "heli.theta",

@@ -18,7 +18,7 @@ from orchestrate.validation.suite import (
     validate_all,
 )
 from tests.data.orchestrate import helpers
-from tests.orchestrate.test_validation import _rewired
+from tests.orchestrate.validation.test_validation import _rewired
 
 
 def _write(folder: Path, name: str, doc: dict) -> Path:

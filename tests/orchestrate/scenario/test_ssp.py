@@ -47,7 +47,7 @@ from orchestrate.scenario.ssp import (
     schema_errors,
 )
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 NS = dict(NSMAP)
 
 

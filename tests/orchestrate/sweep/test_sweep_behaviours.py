@@ -17,7 +17,7 @@ import yaml
 from orchestrate.errors import UserError
 from orchestrate.sweep import run_sweep
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _write(folder: Path, base: dict[str, Any], sweep: dict[str, Any]) -> Path:
