@@ -10,12 +10,21 @@ decreases |dx/dt| or the step is below 1e-14 (relative); the point is a solution
 max |dx/dt| <= tolerance. Otherwise it is no solution (an overdetermined set of equations
 with no common zero), a singular Jacobian (a free unknown has no effect, or two act the
 same) or a violated bound; each is a UserError.
+
+Stepping off a singular point: where the Jacobian is singular but the equations are not yet
+solved (e.g. rotors at rest: w|w| has no slope at w = 0, so a rotor speed acts on dx/dt only
+as its voltage does), the unknowns move one scaled unit (max(1, |z|)) along each direction
+of the Jacobian's null space, with the sign that leaves the smaller |dx/dt|. Where the
+Jacobian is regular after that, Gauss-Newton goes on from there (for the rotors the null
+direction keeps omega = u/k, the motors' steady state); where it stays singular (a free
+unknown with no effect anywhere, such as the cyclic phi) that is the singular-Jacobian error
+at the point before the step. At most MAX_STEP_OFFS step-offs per trim.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +39,7 @@ FloatArray = NDArray[np.float64]
 TOLERANCE = 1e-9          # max |dx/dt| at a solution (in the derivatives' units)
 SINGULAR = 1e-10          # smallest / largest singular value of the scaled Jacobian
 MAX_ITERATIONS = 100
+MAX_STEP_OFFS = 10        # moves off singular points per trim
 
 
 @dataclass(frozen=True)
@@ -40,6 +50,7 @@ class TrimResult:
     derivatives: FloatArray
     fixed: dict[str, float]
     free: list[str]
+    step_offs: int = 0             # moves off a singular Jacobian (see the module docstring)
 
     def summary(self) -> str:
         return format_trim(self)
@@ -129,12 +140,7 @@ def trim(target: Target, fixed: Mapping[str, float], free: Sequence[str],
                                                      "the scenario) or fix fewer variables"
                                      ) from None
 
-        z = xu[cols].copy()
-        r = residual(z)
-        steps, stalled = 0, False
-        while steps < MAX_ITERATIONS:
-            if not np.any(r):
-                break
+        def scaled_jacobian(z: FloatArray) -> tuple[FloatArray, FloatArray]:
             try:
                 a, b, _, _ = evaluator.jacobian(*split(z))
             except EvaluationError as exc:
@@ -142,10 +148,27 @@ def trim(target: Target, fixed: Mapping[str, float], free: Sequence[str],
                                           f"{_values(free, z)}", _where(target),
                                      "start nearer the point") from None
             scale = np.maximum(1.0, np.abs(z))
-            jac = np.hstack([a, b])[:, cols] * scale
-            sv = np.linalg.svd(jac, compute_uv=False)
-            if len(free) > nx or sv[-1] <= SINGULAR * max(sv[0], 1e-300):
+            return np.hstack([a, b])[:, cols] * scale, scale
+
+        z = xu[cols].copy()
+        r = residual(z)
+        steps, step_offs, stalled = 0, 0, False
+        while steps < MAX_ITERATIONS:
+            if not np.any(r):
+                break
+            jac, scale = scaled_jacobian(z)
+            if len(free) > nx:
                 raise _singular(target, free, jac, z, steps)
+            if _is_singular(jac):
+                moved_off = (None if step_offs >= MAX_STEP_OFFS
+                             else _step_off(jac, z, scale, residual))
+                if moved_off is None:
+                    raise _singular(target, free, jac, z, steps)
+                jac_off, scale_off = scaled_jacobian(moved_off[0])
+                if _is_singular(jac_off):
+                    raise _singular(target, free, jac, z, steps)
+                step_offs += 1
+                (z, r), jac, scale = moved_off, jac_off, scale_off
             dz = -np.linalg.lstsq(jac, r, rcond=None)[0] * scale
             step, better = 1.0, None
             while step >= 1.0 / 1024:
@@ -196,10 +219,35 @@ def trim(target: Target, fixed: Mapping[str, float], free: Sequence[str],
         outputs={n: float(v) for n, v in zip(target.iface.names("outputs"), y, strict=True)},
         residual=worst,
         extra={"time": target.time, "fmu": target.fmu_name, "method": target.iface.method,
-               "iterations": steps, "fixed": dict(fixed), "free": list(free),
+               "iterations": steps, "step_offs": step_offs, "fixed": dict(fixed),
+               "free": list(free),
                "parameters": target.parameters()})
     return TrimResult(point=point, target=target, iterations=steps, derivatives=dx,
-                      fixed=dict(fixed), free=list(free))
+                      fixed=dict(fixed), free=list(free), step_offs=step_offs)
+
+
+def _is_singular(jac: FloatArray) -> bool:
+    sv = np.linalg.svd(jac, compute_uv=False)
+    return bool(sv[-1] <= SINGULAR * max(sv[0], 1e-300))
+
+
+def _step_off(jac: FloatArray, z: FloatArray, scale: FloatArray,
+              residual: Callable[[FloatArray], FloatArray]
+              ) -> tuple[FloatArray, FloatArray] | None:
+    """z moved one scaled unit along each null direction of the scaled Jacobian (the sign
+    with the smaller |dx/dt| each), and its residual; None when the moves change nothing."""
+    _, sv, vt = np.linalg.svd(jac)
+    null = vt[sv <= SINGULAR * max(sv[0], 1e-300)]
+    trial = z.copy()
+    r_trial = residual(trial)
+    for direction in null:
+        options = [trial + sign * direction * scale for sign in (1.0, -1.0)]
+        results = [residual(option) for option in options]
+        best = int(np.argmin([np.linalg.norm(res) for res in results]))
+        trial, r_trial = options[best], results[best]
+    if np.array_equal(trial, z):
+        return None
+    return trial, r_trial
 
 
 def _singular(target: Target, free: Sequence[str], jac: FloatArray, z: FloatArray,
@@ -229,7 +277,9 @@ def format_trim(result: TrimResult) -> str:
                 if not _provides(target) else " (as asked)")
     lines = [f"trim of {target.instance} ({target.fmu_name}, {target.iface.title}; Jacobian "
              f"from {how}): solved in {result.iterations} Newton step"
-             f"{'s' if result.iterations != 1 else ''}"]
+             f"{'s' if result.iterations != 1 else ''}"
+             + (f", after stepping off a singular Jacobian {_times(result.step_offs)}"
+                if result.step_offs else "")]
     width = max(len(n) for n in [*point.states, *point.inputs, *point.outputs])
     for title, table in (("states", point.states), ("inputs", point.inputs)):
         lines.append(f"  {title}:")
@@ -243,6 +293,10 @@ def format_trim(result: TrimResult) -> str:
                  for name, value in point.outputs.items() if name not in point.states)
     lines.append(f"  residual: max |dx/dt| = {point.residual:.3g}")
     return "\n".join(lines)
+
+
+def _times(n: int) -> str:
+    return "once" if n == 1 else "twice" if n == 2 else f"{n} times"
 
 
 def _provides(target: Target) -> bool:

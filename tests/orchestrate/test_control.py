@@ -230,15 +230,55 @@ def test_trim_cli_unreachable_points_exit_2(fmus, tmp_path, args, message):
     assert "Traceback" not in proc.stderr
 
 
-def test_trim_from_rotors_at_rest_is_a_singular_jacobian(fmus):
-    """Thrust C w|w| has no slope at w = 0, so from rotors at rest the speeds act on the
-    derivatives only as the voltages do (through the motor equations): singular."""
+def _from_fmu_start_values(fmus: dict[str, Path], corrected: bool,
+                           finite_differences: bool = False) -> Any:
+    """The helicopter alone with nothing but its FMU's start values: arm level, rotors at
+    rest, u1 = u2 = 0 (no start:, no stimuli)."""
+    data = {"fmus": {"heli": {"path": str(fmus["Helicopter"]),
+                              "parameters": {"corrected": corrected}}},
+            "experiment": {"start": 0.0, "stop": 1.0, "step": 0.01}}
+    return target(scenario_from_dict(data), "heli", finite_differences=finite_differences)
+
+
+@pytest.mark.parametrize("corrected", [False, True])
+@pytest.mark.parametrize("finite_differences", [False, True])
+def test_trim_from_rotors_at_rest_steps_off_and_finds_hover(fmus, corrected,
+                                                            finite_differences):
+    """Thrust C w|w| has no slope at w = 0, so at the FMU's start values (rotors at rest) the
+    speeds act on dx/dt only as the voltages do: the Jacobian is singular there. The trim
+    steps off that point and finds the hover of (22) at theta = 0."""
+    tgt = _from_fmu_start_values(fmus, corrected, finite_differences)
+    assert not np.any(tgt.x0) and not np.any(tgt.u0)           # truly from rest
+    result = trim(tgt, HOVER_FIX, HOVER_FREE)
+    w1, w2 = hover_speeds(corrected)
+    assert result.step_offs >= 1
+    assert result.point.states["omega1"] == pytest.approx(w1, rel=1e-9)
+    assert result.point.states["omega2"] == pytest.approx(w2, rel=1e-9)
+    assert result.point.inputs["u1"] == pytest.approx(P["k1"] * w1, rel=1e-9)
+    assert result.point.inputs["u2"] == pytest.approx(P["k2"] * w2, rel=1e-9)
+    assert result.point.residual <= 1e-9
+    assert result.point.extra["step_offs"] == result.step_offs
+    assert "after stepping off a singular Jacobian" in result.summary()
+
+
+def test_trim_from_rotors_at_rest_under_the_scenario_voltages(fmus):
+    """The open-loop scenario's voltages with its rotors at rest: the same hover."""
     data = _data(fmus)
     data["fmus"]["heli"]["start"].update(omega1=0.0, omega2=0.0)
+    point = trim(target(scenario_from_dict(data), "heli"), HOVER_FIX, HOVER_FREE).point
+    w1, w2 = hover_speeds(False)
+    assert point.states["omega1"] == pytest.approx(w1, rel=1e-9)
+    assert point.states["omega2"] == pytest.approx(w2, rel=1e-9)
+
+
+def test_trim_an_unknown_without_effect_stays_a_singular_jacobian(fmus):
+    """Stepping off does not hide a truly singular Jacobian: phi is cyclic, so moving it
+    changes nothing, and the error names it at the starting point."""
     with pytest.raises(UserError) as err:
-        trim(target(scenario_from_dict(data), "heli"), HOVER_FIX, HOVER_FREE)
+        trim(_from_fmu_start_values(fmus, False), {"theta": 0.0},
+             [*HOVER_FREE, "phi"])
     assert "singular Jacobian at the starting point" in err.value.message
-    assert "omega1" in err.value.message
+    assert "phi" in err.value.message
     assert "start (start values in the scenario) where it acts" in (err.value.fix or "")
 
 
