@@ -65,6 +65,7 @@ typedef struct FmuInstance {
     int logging_on;
     unsigned log_categories;
     int dirty; /* values were set since calculated values were last updated */
+    int states_changed; /* model_event_update changed continuous states (fmu_me.c) */
     FmuSnapshot s;
     ModelData backup; /* model data before the current step, restored when it fails */
     char message[FMU_MESSAGE_LENGTH];
@@ -85,6 +86,10 @@ void fmu_log(FmuInstance *inst, fmi2Status status, unsigned category, const char
    model_do_step, which then returns fmi2Discard; fmi2GetBooleanStatus(fmi2Terminated) is
    true from then on (until fmi2Reset, or fmi2SetFMUstate to a state from before). */
 void fmu_request_termination(FmuInstance *inst);
+
+/* Model Exchange: called from model_event_update when it changed the values of continuous
+   states (fmi2NewDiscreteStates then reports valuesOfContinuousStatesChanged). */
+void fmu_continuous_states_changed(FmuInstance *inst);
 
 /* Communication points and sample instants are compared with this tolerance. */
 double fmu_time_epsilon(double t);
@@ -111,11 +116,17 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t);
 fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h);
 
 /* Model Exchange, fmi2NewDiscreteStates at time t (event mode, inputs final for t): update
-   the discrete states and say when the next time event is (*next_defined = 0: none).
+   the discrete states and say when the next time event is (*next_defined = 0: none); a
+   model that changes continuous states here calls fmu_continuous_states_changed.
    The continuous states are the model's variables listed in fmu_state_vr; the framework
    reads their derivatives from the variables in fmu_derivative_vr after model_calculate. */
 fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time);
+
+#if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
+/* the event indicators at the current values (after model_calculate) */
+void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[]);
+#endif
 
 #if MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE
 /* fmi2GetDirectionalDerivative at the current values: dv_unknown[i] = sum_j

@@ -53,6 +53,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         return fmu_error(inst, "fmi2NewDiscreteStates: eventInfo is NULL");
     }
     fmu_update_calculated(inst);
+    inst->states_changed = 0;
     status = model_event_update(inst, &inst->s.data, inst->s.time, &next_defined, &next_time);
     if (status > fmi2Warning) {
         return fmu_leave(inst, status);
@@ -61,7 +62,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
-    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    eventInfo->valuesOfContinuousStatesChanged = inst->states_changed ? fmi2True : fmi2False;
     eventInfo->nextEventTimeDefined = next_defined ? fmi2True : fmi2False;
     eventInfo->nextEventTime = next_defined ? next_time : 0.0;
     if (next_defined) {
@@ -155,13 +156,22 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
     return fmi2OK;
 }
 
+void fmu_continuous_states_changed(FmuInstance *inst)
+{
+    inst->states_changed = 1;
+}
+
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetEventIndicators, "fmi2GetEventIndicators");
-    if (inst == NULL ||
-        !vector_ok(inst, "fmi2GetEventIndicators", eventIndicators, ni, 0, "eventIndicators[]")) {
+    if (inst == NULL || !vector_ok(inst, "fmi2GetEventIndicators", eventIndicators, ni,
+                                   MODEL_NUMBER_OF_EVENT_INDICATORS, "eventIndicators[]")) {
         return fmi2Error;
     }
+#if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
+    fmu_update_calculated(inst);
+    model_event_indicators(inst, &inst->s.data, eventIndicators);
+#endif
     return fmi2OK;
 }
 

@@ -1,12 +1,16 @@
 /* Helicopter.fmu: parameter checks, outputs, the state derivatives (Model Exchange), the
-   directional derivatives and the Co-Simulation step, around the generated dynamics. */
+   directional derivatives and the Co-Simulation step, around the generated dynamics; the
+   end stops (docs/model.md#end-stops). */
 #include <math.h>
+#include <string.h>
 
 #include "dopri5.h"
 #include "dynamics.h"
 #include "fmu_framework.h"
 
 #define MAX_INTERNAL_STEPS 200000L
+#define MAX_STOP_EVENTS 100000L  /* impacts and take-offs within one communication step */
+#define REST_SPEED 1e-3          /* rad/s: below this after an impact the arm rests */
 
 typedef struct {
     const HeliParams *p;
@@ -19,6 +23,122 @@ static void rhs(void *ctx, double t, const double *x, double *dx)
     const RhsContext *c = (const RhsContext *)ctx;
     (void)t;
     heli_derivatives(c->p, c->q, x, c->u, dx);
+}
+
+/* ---- end stops ------------------------------------------------------------------------- */
+
+/* The stops and the mode of the arm, for the right-hand side and the event condition. */
+typedef struct {
+    RhsContext rc;
+    double theta_min, theta_max;
+    int on_stop;      /* -1, +1: resting on that stop; 0: free */
+    long evaluations; /* of the condition's elevation acceleration */
+} StopContext;
+
+static double stop_angle(const StopContext *c, int side)
+{
+    return side < 0 ? c->theta_min : c->theta_max;
+}
+
+/* dx/dt with the arm resting on the stop `side` (theta there, dtheta = 0 and both held);
+   phi, dphi, omega1, omega2 follow their equations. ddtheta (21c) is returned: the
+   acceleration the stop takes up. */
+static double resting_derivatives(const StopContext *c, int side, const double *x, double *dx)
+{
+    double xr[HELI_N_STATES], ddtheta;
+    memcpy(xr, x, sizeof(xr));
+    xr[HELI_THETA] = stop_angle(c, side);
+    xr[HELI_DTHETA] = 0.0;
+    heli_derivatives(c->rc.p, c->rc.q, xr, c->rc.u, dx);
+    ddtheta = dx[HELI_DTHETA];
+    dx[HELI_THETA] = 0.0;
+    dx[HELI_DTHETA] = 0.0;
+    return ddtheta;
+}
+
+static void stop_rhs(void *ctx, double t, const double *x, double *dx)
+{
+    const StopContext *c = (const StopContext *)ctx;
+    (void)t;
+    if (c->on_stop == 0) {
+        heli_derivatives(c->rc.p, c->rc.q, x, c->rc.u, dx);
+    } else {
+        (void)resting_derivatives(c, c->on_stop, x, dx);
+    }
+}
+
+/* The event: free, theta beyond a stop; resting, the acceleration no longer into the stop. */
+static int stop_condition(void *ctx, double t, const double *x)
+{
+    StopContext *c = (StopContext *)ctx;
+    double dx[HELI_N_STATES];
+    (void)t;
+    if (c->on_stop == 0) {
+        return x[HELI_THETA] < c->theta_min || x[HELI_THETA] > c->theta_max;
+    }
+    c->evaluations++;
+    return !((double)c->on_stop * resting_derivatives(c, c->on_stop, x, dx) > 0.0);
+}
+
+/* Free arm at or beyond a stop: put it on the stop; moving into it, the impact
+   dtheta -> -e dtheta (counted); when then |dtheta| < REST_SPEED, or it was 0, the arm rests
+   if the acceleration there points into the stop. Returns whether x changed. */
+static int arrive(StopContext *c, double e, double *x, long *impacts)
+{
+    double dx[HELI_N_STATES], before[HELI_N_STATES];
+    int side = x[HELI_THETA] <= c->theta_min ? -1 : x[HELI_THETA] >= c->theta_max ? 1 : 0;
+    if (side == 0) {
+        return 0;
+    }
+    memcpy(before, x, sizeof(before));
+    x[HELI_THETA] = stop_angle(c, side);
+    if ((double)side * x[HELI_DTHETA] > 0.0) {
+        x[HELI_DTHETA] = -e * x[HELI_DTHETA];
+        if (*impacts < 2147483647L) {
+            (*impacts)++;
+        }
+        if (fabs(x[HELI_DTHETA]) < REST_SPEED) {
+            x[HELI_DTHETA] = 0.0;
+        }
+    }
+    if (x[HELI_DTHETA] == 0.0 && (double)side * resting_derivatives(c, side, x, dx) > 0.0) {
+        c->on_stop = side;
+    }
+    return memcmp(before, x, sizeof(before)) != 0;
+}
+
+/* Resting arm whose acceleration no longer points into the stop: it leaves, from the stop at
+   rest. Returns whether x changed. */
+static int take_off(StopContext *c, double *x)
+{
+    double before[HELI_N_STATES];
+    memcpy(before, x, sizeof(before));
+    x[HELI_THETA] = stop_angle(c, c->on_stop);
+    x[HELI_DTHETA] = 0.0;
+    c->on_stop = 0;
+    return memcmp(before, x, sizeof(before)) != 0;
+}
+
+static void stop_context(const ModelData *d, StopContext *c)
+{
+    c->rc.p = &d->p;
+    c->rc.q = &d->q;
+    c->rc.u[0] = d->v.u1;
+    c->rc.u[1] = d->v.u2;
+    c->theta_min = d->v.theta_min;
+    c->theta_max = d->v.theta_max;
+    c->on_stop = d->on_stop;
+    c->evaluations = 0;
+}
+
+static void set_state(ModelVariables *v, const double x[HELI_N_STATES])
+{
+    v->phi = x[HELI_PHI];
+    v->dphi = x[HELI_DPHI];
+    v->theta = x[HELI_THETA];
+    v->dtheta = x[HELI_DTHETA];
+    v->omega1 = x[HELI_OMEGA1];
+    v->omega2 = x[HELI_OMEGA2];
 }
 
 static void refresh_parameters(ModelData *d)
@@ -68,6 +188,8 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     d->h_next = 0.0;
     d->steps = 0;
     d->evaluations = 0;
+    d->on_stop = 0;
+    d->impacts = 0;
     refresh_parameters(d);
 }
 
@@ -93,6 +215,12 @@ fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
                 min_d11, tmp.p.h, tmp.p.J_A, tmp.q.J_L, tmp.q.l_c);
         return fmi2Error;
     }
+    if (!(tmp.v.theta_min < tmp.v.theta_max)) {
+        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+                "the end stops theta_min = %g rad and theta_max = %g rad: theta_min must be "
+                "below theta_max", tmp.v.theta_min, tmp.v.theta_max);
+        return fmi2Error;
+    }
     return fmi2OK;
 }
 
@@ -108,7 +236,16 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     state_of(v, x);
     u[0] = v->u1;
     u[1] = v->u2;
-    heli_derivatives(&d->p, &d->q, x, u, dx);
+    if (v->end_stops && d->on_stop != 0) {
+        /* resting: theta at the stop and dtheta = 0 in the equations, both held */
+        StopContext c;
+        stop_context(d, &c);
+        (void)resting_derivatives(&c, d->on_stop, x, dx);
+        x[HELI_THETA] = stop_angle(&c, d->on_stop);
+        x[HELI_DTHETA] = 0.0;
+    } else {
+        heli_derivatives(&d->p, &d->q, x, u, dx);
+    }
     v->der_phi = dx[HELI_PHI];
     v->der_dphi = dx[HELI_DPHI];
     v->der_theta = dx[HELI_THETA];
@@ -126,14 +263,91 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     v->p_phi = y[HELI_OUT_P_PHI];
     v->solver_steps = saturated(d->steps);
     v->rhs_evaluations = saturated(d->evaluations);
+    v->on_stop = (fmi2Integer)d->on_stop;
+    v->stop_impacts = saturated(d->impacts);
 }
 
 fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
-    (void)inst;
     (void)t;
     refresh_parameters(d);
     d->h_next = 0.0;
+    d->on_stop = 0;
+    d->impacts = 0;
+    if (d->v.end_stops) {
+        StopContext c;
+        double x[HELI_N_STATES];
+        if (!(d->v.theta >= d->v.theta_min && d->v.theta <= d->v.theta_max)) {
+            fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+                    "theta = %g rad lies outside the end stops [theta_min, theta_max] = "
+                    "[%g, %g] rad: start theta between the stops, or set end_stops = false",
+                    d->v.theta, d->v.theta_min, d->v.theta_max);
+            return fmi2Error;
+        }
+        /* starting on a stop: moving into it is an impact, at rest it may rest there */
+        stop_context(d, &c);
+        state_of(&d->v, x);
+        (void)arrive(&c, d->v.restitution, x, &d->impacts);
+        d->on_stop = c.on_stop;
+        set_state(&d->v, x);
+        if (d->on_stop != 0) {
+            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "the arm starts resting on the %s stop",
+                    d->on_stop < 0 ? "lower" : "upper");
+        }
+    }
+    return fmi2OK;
+}
+
+/* The Co-Simulation step with end stops: integrate from event to event (located on the
+   dense output), applying impacts, rests and take-offs. */
+static fmi2Status do_step_with_stops(FmuInstance *inst, ModelData *d, double t, double h)
+{
+    double x[HELI_N_STATES], t_now = t, t_end = t + h, t_event = t;
+    StopContext c;
+    Dopri5Counters counters = {0, 0, 0};
+    Dopri5Result result = DOPRI5_OK;
+    long events = 0, impacts = d->impacts;
+    stop_context(d, &c);
+    state_of(&d->v, x);
+    while (t_now < t_end) {
+        result = dopri5_integrate_events(stop_rhs, &c, HELI_N_STATES, x, t_now, t_end,
+                                         inst->s.tolerance, inst->s.tolerance, &d->h_next,
+                                         MAX_INTERNAL_STEPS, &counters, stop_condition, &c,
+                                         &t_event);
+        if (result != DOPRI5_EVENT) {
+            break;
+        }
+        if (++events > MAX_STOP_EVENTS) {
+            d->evaluations += counters.evaluations + c.evaluations;
+            d->steps += counters.steps;
+            fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+                    "fmi2DoStep: more than %ld impacts and take-offs of the end stops between "
+                    "t = %.12g and %.12g; the state stays at t = %.12g", MAX_STOP_EVENTS, t,
+                    t_end, t);
+            return fmi2Discard;
+        }
+        t_now = t_event;
+        if (c.on_stop == 0) {
+            (void)arrive(&c, d->v.restitution, x, &impacts);
+        } else {
+            (void)take_off(&c, x);
+        }
+        fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "t = %.15g: %s (theta = %.15g, dtheta = %.15g)",
+                t_now, c.on_stop != 0 ? "the arm rests on a stop" : "end stop",
+                x[HELI_THETA], x[HELI_DTHETA]);
+    }
+    d->evaluations += counters.evaluations + c.evaluations;
+    d->steps += counters.steps;
+    if (result != DOPRI5_OK) {
+        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+                "fmi2DoStep: the step from t = %.12g to %.12g failed: %s (theta = %g, dphi = %g); "
+                "the state stays at t = %.12g", t, t_end, dopri5_result_text(result),
+                d->v.theta, d->v.dphi, t);
+        return fmi2Discard;
+    }
+    set_state(&d->v, x);
+    d->on_stop = c.on_stop;
+    d->impacts = impacts;
     return fmi2OK;
 }
 
@@ -144,6 +358,9 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     Dopri5Counters counters = {0, 0, 0};
     Dopri5Result result;
     ModelVariables *v = &d->v;
+    if (v->end_stops) {
+        return do_step_with_stops(inst, d, t, h);
+    }
     ctx.p = &d->p;
     ctx.q = &d->q;
     ctx.u[0] = v->u1;
@@ -160,24 +377,69 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
                 v->dphi, t);
         return fmi2Discard;
     }
-    v->phi = x[HELI_PHI];
-    v->dphi = x[HELI_DPHI];
-    v->theta = x[HELI_THETA];
-    v->dtheta = x[HELI_DTHETA];
-    v->omega1 = x[HELI_OMEGA1];
-    v->omega2 = x[HELI_OMEGA2];
+    set_state(v, x);
     return fmi2OK;
 }
 
 fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
-    (void)inst;
-    (void)d;
-    (void)t;
     (void)next_time;
-    *next_defined = 0; /* purely continuous: no events */
+    *next_defined = 0; /* no time events */
+    if (d->v.end_stops) {
+        StopContext c;
+        double x[HELI_N_STATES], dx[HELI_N_STATES];
+        int changed;
+        long impacts = d->impacts;
+        stop_context(d, &c);
+        state_of(&d->v, x);
+        if (c.on_stop == 0) {
+            changed = arrive(&c, d->v.restitution, x, &d->impacts);
+        } else if (!((double)c.on_stop * resting_derivatives(&c, c.on_stop, x, dx) > 0.0)) {
+            changed = take_off(&c, x);
+        } else {
+            /* still resting: theta and dtheta back on the stop should they have drifted */
+            double before[HELI_N_STATES];
+            memcpy(before, x, sizeof(before));
+            x[HELI_THETA] = stop_angle(&c, c.on_stop);
+            x[HELI_DTHETA] = 0.0;
+            changed = memcmp(before, x, sizeof(before)) != 0;
+        }
+        if (changed || c.on_stop != d->on_stop) {
+            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS,
+                    "t = %.15g: %s (theta = %.15g, dtheta = %.15g)", t,
+                    c.on_stop != 0 ? "the arm rests on a stop"
+                    : d->on_stop != 0 ? "the arm leaves its stop"
+                    : impacts != d->impacts ? "impact on an end stop" : "end stop", x[HELI_THETA],
+                    x[HELI_DTHETA]);
+            set_state(&d->v, x);
+            d->on_stop = c.on_stop;
+            fmu_continuous_states_changed(inst);
+        }
+    }
     return fmi2OK;
+}
+
+void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[])
+{
+    StopContext c;
+    double x[HELI_N_STATES], dx[HELI_N_STATES], into;
+    (void)inst;
+    if (!d->v.end_stops) {
+        indicators[0] = 1.0; /* no stops: never an event */
+        indicators[1] = 1.0;
+        return;
+    }
+    if (d->on_stop == 0) {
+        indicators[0] = d->v.theta - d->v.theta_min;
+        indicators[1] = d->v.theta_max - d->v.theta;
+        return;
+    }
+    stop_context(d, &c);
+    state_of(&d->v, x);
+    into = (double)d->on_stop * resting_derivatives(&c, d->on_stop, x, dx);
+    indicators[0] = d->on_stop < 0 ? into : d->v.theta_max - d->v.theta_min;
+    indicators[1] = d->on_stop > 0 ? into : d->v.theta_max - d->v.theta_min;
 }
 
 /* Row of the Jacobian for an unknown, or -1 - i for the state x[i] (an output too). */
@@ -234,7 +496,22 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
     state_of(&d->v, x);
     u[0] = d->v.u1;
     u[1] = d->v.u2;
+    if (d->v.end_stops && d->on_stop != 0) {
+        x[HELI_THETA] = d->on_stop < 0 ? d->v.theta_min : d->v.theta_max;
+        x[HELI_DTHETA] = 0.0;
+    }
     heli_jacobian(&d->p, &d->q, x, u, J);
+    if (d->v.end_stops && d->on_stop != 0) {
+        /* resting: theta and dtheta are held, and nothing depends on their values */
+        for (i = 0; i < HELI_JAC_ROWS; i++) {
+            for (j = 0; j < HELI_JAC_COLS; j++) {
+                if (i == HELI_JAC_ROW_DER_THETA || i == HELI_JAC_ROW_DER_DTHETA ||
+                    j == HELI_JAC_COL_THETA || j == HELI_JAC_COL_DTHETA) {
+                    J[i][j] = 0.0;
+                }
+            }
+        }
+    }
     for (i = 0; i < n_unknown; i++) {
         int row = jacobian_row(unknown[i]);
         double sum = 0.0;

@@ -12,6 +12,8 @@ typedef struct {
     double h_next;    /* the integrator's step-size proposal, carried from step to step */
     long steps;
     long evaluations;
+    int on_stop;      /* end stops: -1 resting on the lower stop, +1 on the upper, 0 free */
+    long impacts;     /* impacts on the end stops since initialisation */
 } ModelData;
 
 #endif

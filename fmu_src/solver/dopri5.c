@@ -16,6 +16,11 @@ static const double a61 = 9017.0 / 3168.0, a62 = -355.0 / 33.0, a63 = 46732.0 / 
                     a64 = 49.0 / 176.0, a65 = -5103.0 / 18656.0;
 static const double b1 = 35.0 / 384.0, b3 = 500.0 / 1113.0, b4 = 125.0 / 192.0,
                     b5 = -2187.0 / 6784.0, b6 = 11.0 / 84.0;
+/* dense output (Hairer, Norsett & Wanner I, II.6, dopri5.f): the 4th-order continuous
+   extension y(t_old + s h) = r1 + s (r2 + (1 - s) (r3 + s (r4 + (1 - s) r5))) */
+static const double dd1 = -12715105075.0 / 11282082432.0, dd3 = 87487479700.0 / 32700410799.0,
+                    dd4 = -10690763975.0 / 1880347072.0, dd5 = 701980252875.0 / 199316789632.0,
+                    dd6 = -1453857185.0 / 822651844.0, dd7 = 69997945.0 / 29380423.0;
 /* b - b_hat: the difference between the 5th- and the embedded 4th-order weights */
 static const double e1 = 71.0 / 57600.0, e3 = -71.0 / 16695.0, e4 = 71.0 / 1920.0,
                     e5 = -17253.0 / 339200.0, e6 = 22.0 / 525.0, e7 = -1.0 / 40.0;
@@ -89,9 +94,82 @@ static int all_finite(size_t n, const double *v)
     return 1;
 }
 
-Dopri5Result dopri5_integrate(Dopri5Rhs f, void *ctx, size_t n, double *x, double t0, double t1,
+/* An event condition and where the first event was found. */
+typedef struct {
+    Dopri5Condition condition;
+    void *ctx;
+    double t;             /* the event's instant */
+    double x[DOPRI5_MAX_N]; /* the state there */
+} Events;
+
+/* The dense output of the accepted step from (t_old, y) of size step at fraction s. */
+static void dense(size_t n, double s, double r[5][DOPRI5_MAX_N], double *out)
+{
+    double s1 = 1.0 - s;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        out[i] = r[0][i] + s * (r[1][i] + s1 * (r[2][i] + s * (r[3][i] + s1 * r[4][i])));
+    }
+}
+
+/* After the step from t_old to t_new (y to y_new, stages k): does the condition hold inside
+   it? Then the earliest instant (bisection on the dense output) goes into ev. */
+static int find_event(Events *ev, size_t n, double t_old, double t_new, double step,
+                      const double *y, const double *y_new, const double *k1, const double *k3,
+                      const double *k4, const double *k5, const double *k6, const double *k7)
+{
+    static const double fractions[4] = {0.25, 0.5, 0.75, 1.0};
+    double r[5][DOPRI5_MAX_N], xs[DOPRI5_MAX_N];
+    double ta, tb;
+    size_t i, j;
+    for (i = 0; i < n; i++) {
+        double ydiff = y_new[i] - y[i], bspl = step * k1[i] - ydiff;
+        r[0][i] = y[i];
+        r[1][i] = ydiff;
+        r[2][i] = bspl;
+        r[3][i] = ydiff - step * k7[i] - bspl;
+        r[4][i] = step * (dd1 * k1[i] + dd3 * k3[i] + dd4 * k4[i] + dd5 * k5[i] + dd6 * k6[i] +
+                          dd7 * k7[i]);
+    }
+    ta = t_old;
+    tb = t_new;
+    for (j = 0; j < 4; j++) {
+        double tj = j == 3 ? t_new : t_old + fractions[j] * step;
+        if (j == 3) {
+            memcpy(xs, y_new, n * sizeof(double));
+        } else {
+            dense(n, fractions[j], r, xs);
+        }
+        if (ev->condition(ev->ctx, tj, xs)) {
+            tb = tj;
+            memcpy(ev->x, xs, n * sizeof(double));
+            break;
+        }
+        ta = tj;
+    }
+    if (j == 4) {
+        return 0;
+    }
+    for (;;) {
+        double mid = ta + 0.5 * (tb - ta);
+        if (!(mid > ta && mid < tb)) {
+            break;
+        }
+        dense(n, (mid - t_old) / step, r, xs);
+        if (ev->condition(ev->ctx, mid, xs)) {
+            tb = mid;
+            memcpy(ev->x, xs, n * sizeof(double));
+        } else {
+            ta = mid;
+        }
+    }
+    ev->t = tb;
+    return 1;
+}
+
+static Dopri5Result integrate(Dopri5Rhs f, void *ctx, size_t n, double *x, double t0, double t1,
                               double rtol, double atol, double *h_next, long max_steps,
-                              Dopri5Counters *counters)
+                              Dopri5Counters *counters, Events *ev)
 {
     System sys;
     double y[DOPRI5_MAX_N], y_new[DOPRI5_MAX_N], tmp[DOPRI5_MAX_N], err[DOPRI5_MAX_N];
@@ -174,13 +252,20 @@ Dopri5Result dopri5_integrate(Dopri5Rhs f, void *ctx, size_t n, double *x, doubl
         fac = fmin(last_rejected ? 1.0 : fac_max, fmax(fac_min, fac));
         steps++;
         if (e <= 1.0) {
+            double t_old = t;
             t = last ? t1 : t + step;
-            memcpy(y, y_new, n * sizeof(double));
-            memcpy(k1, k7, n * sizeof(double)); /* first-same-as-last */
             counters->steps++;
             last_rejected = 0;
             /* a step shortened to hit t1 does not shrink the proposal for the next call */
             h = last && step < h ? fmax(h, step * fac) : step * fac;
+            if (ev != NULL &&
+                find_event(ev, n, t_old, t, step, y, y_new, k1, k3, k4, k5, k6, k7)) {
+                memcpy(x, ev->x, n * sizeof(double));
+                *h_next = h;
+                return DOPRI5_EVENT;
+            }
+            memcpy(y, y_new, n * sizeof(double));
+            memcpy(k1, k7, n * sizeof(double)); /* first-same-as-last */
         } else {
             counters->rejected++;
             last_rejected = 1;
@@ -190,6 +275,32 @@ Dopri5Result dopri5_integrate(Dopri5Rhs f, void *ctx, size_t n, double *x, doubl
     memcpy(x, y, n * sizeof(double));
     *h_next = h;
     return DOPRI5_OK;
+}
+
+Dopri5Result dopri5_integrate(Dopri5Rhs f, void *ctx, size_t n, double *x, double t0, double t1,
+                              double rtol, double atol, double *h_next, long max_steps,
+                              Dopri5Counters *counters)
+{
+    return integrate(f, ctx, n, x, t0, t1, rtol, atol, h_next, max_steps, counters, NULL);
+}
+
+Dopri5Result dopri5_integrate_events(Dopri5Rhs f, void *ctx, size_t n, double *x, double t0,
+                                     double t1, double rtol, double atol, double *h_next,
+                                     long max_steps, Dopri5Counters *counters,
+                                     Dopri5Condition condition, void *condition_ctx,
+                                     double *t_event)
+{
+    Events ev;
+    Dopri5Result result;
+    if (condition == NULL || t_event == NULL) {
+        return DOPRI5_BAD_ARGUMENT;
+    }
+    ev.condition = condition;
+    ev.ctx = condition_ctx;
+    ev.t = t1;
+    result = integrate(f, ctx, n, x, t0, t1, rtol, atol, h_next, max_steps, counters, &ev);
+    *t_event = ev.t;
+    return result;
 }
 
 const char *dopri5_result_text(Dopri5Result result)
@@ -205,6 +316,8 @@ const char *dopri5_result_text(Dopri5Result result)
         return "the solution became non-finite";
     case DOPRI5_BAD_ARGUMENT:
         return "invalid arguments";
+    case DOPRI5_EVENT:
+        return "stopped at an event";
     }
     return "unknown result";
 }

@@ -26,6 +26,9 @@ from helirig.codegen.lagrangian import (
 
 # The FMU variable behind the erratum symbol kappa (docs/model.md, "Two errata").
 KAPPA_VARIABLE = "corrected"
+# The end stops (fmu_src/helicopter/model.c): their parameters and discrete outputs.
+END_STOP_PARAMETERS = ("end_stops", "theta_min", "theta_max", "restitution")
+END_STOP_OUTPUTS = ("on_stop", "stop_impacts")
 
 
 def derivative_name(state: str) -> str:
@@ -98,5 +101,12 @@ def dependencies(d: Derivation) -> dict[str, dict[str, list[str]]]:
         continuous[state] = [state]
     for name in LUMPED_NAMES:
         initial[name] = sorted(_parameters_of(d.lumped_symbols[name], d), key=order.__getitem__)
+    # The end stops' discrete outputs (not part of the derivation; docs/model.md#end-stops):
+    # constant between events; at initialisation the arm may start resting on a stop, which
+    # the elevation acceleration there decides (everything but phi and the inputs).
+    for name in END_STOP_OUTPUTS:
+        continuous[name] = []
+        initial[name] = [*(s for s in STATE_NAMES if s != "phi"), *PARAMETER_NAMES,
+                         KAPPA_VARIABLE, *END_STOP_PARAMETERS]
     return {"continuous": dict(sorted(continuous.items())),
             "initial": dict(sorted(initial.items()))}

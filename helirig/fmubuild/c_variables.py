@@ -30,6 +30,7 @@ def c_header(iface: ModelInterface) -> str:
         f"#define MODEL_N_STATES {len(iface.states)}",
         f"#define MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE "
         f"{int(iface.provides_directional_derivative)}",
+        f"#define MODEL_NUMBER_OF_EVENT_INDICATORS {iface.event_indicators}",
         "",
         "typedef struct {",
     ]

@@ -30,7 +30,10 @@ def interface_markdown(interfaces: list[ModelInterface]) -> str:
              "`der(<state>)` variables of the continuous states follow the table's own.\n"]
     for iface in interfaces:
         exp = iface.experiment
-        me = (f"Model Exchange: continuous states {', '.join(f'`{s}`' for s in iface.states)}."
+        events = (f"; {iface.event_indicators} event indicators (state events)"
+                  if iface.event_indicators else "")
+        me = (f"Model Exchange: continuous states {', '.join(f'`{s}`' for s in iface.states)}"
+              f"{events}."
               if iface.states else
               "Model Exchange: no continuous states; time events at the sample instants.")
         dd = (" Directional derivatives: yes (`fmi2GetDirectionalDerivative`, both interfaces)."

@@ -162,6 +162,7 @@ class ModelInterface:
     dependencies: str | None = None         # file (in the model's source folder) of the
                                             # <ModelStructure> dependencies
     provides_directional_derivative: bool = False
+    event_indicators: int = 0               # [model_exchange] event_indicators (state events)
     capabilities: tuple[tuple[str, bool], ...] = ()   # [capabilities] entries that differ
     co_simulation: bool = True                        # False: Model Exchange only
     # [build]: the source folders besides the framework, the shared components (`uses`)
@@ -341,10 +342,15 @@ def load_interface(path: Path) -> ModelInterface:
     if not variables:
         raise _fail(path, "[[variables]]", "an FMU needs variables")
     me = doc.get("model_exchange", {})
-    unknown = sorted(set(me) - {"states", "dependencies"})
+    unknown = sorted(set(me) - {"states", "dependencies", "event_indicators"})
     if unknown:
         raise _fail(path, "[model_exchange]", f"unknown key(s) {unknown}; allowed: "
-                                              f"dependencies, states")
+                                              f"dependencies, event_indicators, states")
+    event_indicators = me.get("event_indicators", 0)
+    if isinstance(event_indicators, bool) or not isinstance(event_indicators, int) \
+            or event_indicators < 0:
+        raise _fail(path, "[model_exchange]", f"`event_indicators` must be a count >= 0, not "
+                                              f"{event_indicators!r}")
     derivatives = _state_derivatives(path, me.get("states", []), variables)
     dependencies = me.get("dependencies")
     if derivatives and not isinstance(dependencies, str):
@@ -363,6 +369,7 @@ def load_interface(path: Path) -> ModelInterface:
                                        if v.derivative_of is not None),
                           dependencies=dependencies if derivatives else None,
                           provides_directional_derivative=provides,
+                          event_indicators=event_indicators,
                           capabilities=tuple((k, v) for k, v in caps.items()
                                              if v != CAPABILITIES[k]),
                           co_simulation=co_simulation,

@@ -49,7 +49,7 @@ class ReferenceCase:
 
 
 # The cases stay on the hanging side of the pivot, where the arm swings instead of looping
-# over the top (the model has no stops); together they cover rotor spin-up, thrust and
+# over the top (they run without the end stops); together they cover rotor spin-up, thrust and
 # reaction torques, the azimuth coupling and both readings of the report.
 CASES: tuple[ReferenceCase, ...] = (
     ReferenceCase("helicopter_free_motion",

@@ -111,6 +111,7 @@ static void normal_run_me(void)
     fmi2Component c = new_me_instance("normal-me");
     fmi2ValueReference vr[MODEL_N_VARIABLES], known[MODEL_N_STATES + 1];
     fmi2Real values[MODEL_N_VARIABLES], x[MODEL_N_STATES + 1], dx[MODEL_N_STATES + 1];
+    fmi2Real z[MODEL_NUMBER_OF_EVENT_INDICATORS + 1];
     fmi2Real nominal[MODEL_N_STATES + 1], seed[MODEL_N_STATES + 1];
     fmi2FMUstate state = NULL;
     fmi2Boolean enter_event = fmi2True, terminate = fmi2True;
@@ -137,7 +138,8 @@ static void normal_run_me(void)
         }
         expect(fmi2GetContinuousStates(c, x, MODEL_N_STATES) == fmi2OK, "get x");
         expect(fmi2GetDerivatives(c, dx, MODEL_N_STATES) == fmi2OK, "get dx");
-        expect(fmi2GetEventIndicators(c, NULL, 0) == fmi2OK, "event indicators");
+        expect(fmi2GetEventIndicators(c, z, MODEL_NUMBER_OF_EVENT_INDICATORS) == fmi2OK,
+               "event indicators");
         for (i = 0; i < MODEL_N_STATES; i++) {
             x[i] += h * dx[i];
         }
@@ -297,6 +299,11 @@ static void misuse(void)
     fmi2EnterContinuousTimeMode(c);
     expect(fmi2GetDerivatives(c, NULL, MODEL_N_STATES) == (MODEL_N_STATES ? fmi2Error : fmi2OK),
            "NULL derivatives");
+    expect(fmi2GetEventIndicators(c, NULL, MODEL_NUMBER_OF_EVENT_INDICATORS) ==
+               (MODEL_NUMBER_OF_EVENT_INDICATORS ? fmi2Error : fmi2OK),
+           "NULL event indicators");
+    expect(fmi2GetEventIndicators(c, values, MODEL_NUMBER_OF_EVENT_INDICATORS + 1) == fmi2Error,
+           "wrong number of event indicators");
     fmi2Reset(c);
     fmi2EnterInitializationMode(c);
     fmi2ExitInitializationMode(c);

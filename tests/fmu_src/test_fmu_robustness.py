@@ -152,7 +152,9 @@ def test_positive_parameters_reject_zero_and_negative_values(raw: Raw) -> None:
         pytest.skip("no parameter with a lower bound of 0")
     for name in bounded:
         assert raw.set_real(name, -1.0) == fmi2Error
-        assert f"{name} = -1 is not allowed" in _last_error(raw.loaded)
+        message = _last_error(raw.loaded)     # check="nonnegative", or a declared min/max
+        assert (f"{name} = -1 is not allowed" in message
+                or f"{name} = -1 is outside its range" in message), message
         raw.fmi2Reset(raw.c)
 
 
@@ -278,6 +280,16 @@ def test_model_exchange_call_sequence_is_checked(me: Raw) -> None:
     _continuous_time_mode(me)
     assert me.fmi2GetContinuousStates(me.c, x, _states(me) + 1) == fmi2Error
     assert f"has {_states(me) + 1} elements" in _last_error(me.loaded)
+    nz = me.loaded.md.numberOfEventIndicators
+    me.fmi2Reset(me.c)
+    _continuous_time_mode(me)
+    z = (ctypes.c_double * (nz + 2))()
+    assert me.fmi2GetEventIndicators(me.c, z, nz) == fmi2OK
+    assert me.fmi2GetEventIndicators(me.c, z, nz + 1) == fmi2Error
+    assert f"eventIndicators[] has {nz + 1} elements" in _last_error(me.loaded)
+    if nz:
+        assert me.fmi2GetEventIndicators(me.c, None, nz) == fmi2Error
+        assert "eventIndicators[] is NULL" in _last_error(me.loaded)
     me.fmi2Reset(me.c)
     _continuous_time_mode(me)
     assert me.fmi2SetTime(me.c, ctypes.c_double(math.nan)) == fmi2Error
@@ -500,9 +512,9 @@ def _trajectory_of_fresh(loaded: LoadedFmu) -> list[float]:
 
 
 _ME_CALLS = st.sampled_from(["setup", "enter", "exit", "event_mode", "new_states",
-                             "continuous", "time", "states", "derivatives", "completed", "set",
-                             "get", "directional", "get_state", "set_state", "terminate",
-                             "reset"])
+                             "continuous", "time", "states", "derivatives", "indicators",
+                             "completed", "set", "get", "directional", "get_state",
+                             "set_state", "terminate", "reset"])
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -543,6 +555,10 @@ def _do_me(inst: Raw, call: str, vr: int, value: float, state: ctypes.c_void_p) 
     if call == "derivatives":
         dx = (ctypes.c_double * (n + 2))()
         return inst.fmi2GetDerivatives(c, dx, n if vr % 4 else vr % 3)
+    if call == "indicators":
+        nz = inst.loaded.md.numberOfEventIndicators
+        z = (ctypes.c_double * (nz + 2))()
+        return inst.fmi2GetEventIndicators(c, z if vr % 5 else None, nz if vr % 4 else vr % 3)
     if call == "completed":
         enter, stop = ctypes.c_int(), ctypes.c_int()
         return inst.fmi2CompletedIntegratorStep(c, 1, ctypes.byref(enter), ctypes.byref(stop))

@@ -48,7 +48,7 @@ def test_both_interfaces_and_the_states(heli: LoadedFmu) -> None:
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "Helicopter"
     assert md.modelExchange.providesDirectionalDerivative
     assert md.coSimulation.providesDirectionalDerivative
-    assert md.numberOfContinuousStates == 6 and md.numberOfEventIndicators == 0
+    assert md.numberOfContinuousStates == 6 and md.numberOfEventIndicators == 2  # end stops
     assert [d.variable.name for d in md.derivatives] == DERIVATIVES
     assert [d.variable.derivative.name for d in md.derivatives] == STATES
     units = {v.name: v.unit for v in md.modelVariables}
@@ -266,7 +266,10 @@ def test_initial_unknowns_declare_exactly_what_they_depend_on(heli: LoadedFmu) -
     """Changing one start value, input or parameter before initialisation changes exactly
     the initial unknowns that list it (corrected = true, where every term is active)."""
     declared = _declared(heli.md.initialUnknowns)
-    names = list(declared)
+    # the Real ones: the end stops' Integer outputs (on_stop, stop_impacts) are constant with
+    # end_stops = false and declared conservatively (tests/fmu_src/test_end_stops.py)
+    types = {v.name: v.type for v in heli.md.modelVariables}
+    names = [n for n in declared if types[n] == "Real"]
     base: dict[str, float | bool] = {"theta": 0.3, "dphi": 0.5, "dtheta": -0.2,
                                      "omega1": 250.0, "omega2": -200.0, "u1": 2.0, "u2": -3.0,
                                      "corrected": True}
