@@ -309,6 +309,9 @@ static fmi2Status do_step_with_stops(FmuInstance *inst, ModelData *d, double t, 
     long events = 0, impacts = d->impacts;
     stop_context(d, &c);
     state_of(&d->v, x);
+    if (c.on_stop != 0 && stop_condition(&c, t, x)) {
+        (void)take_off(&c, x); /* resting, and the acceleration already points away */
+    }
     while (t_now < t_end) {
         result = dopri5_integrate_events(stop_rhs, &c, HELI_N_STATES, x, t_now, t_end,
                                          inst->s.tolerance, inst->s.tolerance, &d->h_next,

@@ -142,6 +142,13 @@ def simulate_with_stops(
         t_now = a
         stalled = 0
         while t_now < b:
+            if mode != 0 and not mode * _resting_rhs(p, stops, mode, x,
+                                                     *voltages(t_now, a, b_left))[1] > 0.0:
+                # resting, and the acceleration already points away (an event function
+                # that starts negative would never cross zero): leave at once
+                x[2] = stops.angle(mode)
+                x[3] = 0.0
+                mode = 0
             side = mode
 
             def fun(tt: float, xx: FloatArray, a: float = a, b_left: float = b_left,
