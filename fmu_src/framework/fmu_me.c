@@ -156,11 +156,6 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
     return fmi2OK;
 }
 
-void fmu_continuous_states_changed(FmuInstance *inst)
-{
-    inst->states_changed = 1;
-}
-
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetEventIndicators, "fmi2GetEventIndicators");

@@ -46,6 +46,11 @@ void fmu_request_termination(FmuInstance *inst)
     inst->s.terminate_requested = 1;
 }
 
+void fmu_continuous_states_changed(FmuInstance *inst)
+{
+    inst->states_changed = 1;
+}
+
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
     FmuInstance *inst = (FmuInstance *)c;

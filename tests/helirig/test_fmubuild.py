@@ -97,6 +97,8 @@ def test_interface_table_mistakes_name_the_place(tmp_path: Path, old: str, new: 
     ('states = ["phi",', 'states = ["u1", "phi",', "state 'u1' must be"),
     ('dependencies = "dependencies.json"', '', "needs `dependencies`"),
     ('[model_exchange]', '[model_exchange]\nevents = 1', "unknown key(s) ['events']"),
+    ('event_indicators = 2', 'event_indicators = -1', "`event_indicators` must be a count"),
+    ('event_indicators = 2', 'event_indicators = true', "`event_indicators` must be a count"),
     ('provides_directional_derivative = true', 'provides_directional_derivative = "yes"',
      "must be true or false"),
 ])
@@ -140,3 +142,19 @@ def test_check_generated_flag() -> None:
     result = subprocess.run([sys.executable, str(ROOT / "build_fmu.py"), "--check-generated"],
                             capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stdout
+
+
+def test_event_indicators_reach_the_xml_and_the_c_header() -> None:
+    """[model_exchange] event_indicators: numberOfEventIndicators in modelDescription.xml (an
+    attribute of fmiModelDescription in FMI 2.0) and MODEL_NUMBER_OF_EVENT_INDICATORS in the
+    generated header; a table without it declares none."""
+    from helirig.fmubuild.c_variables import c_header
+    from helirig.fmubuild.model_description import model_description_xml
+
+    heli = load_interface(INTERFACE_DIR / "Helicopter.toml")
+    controller = load_interface(INTERFACE_DIR / "Controller.toml")
+    assert (heli.event_indicators, controller.event_indicators) == (2, 0)
+    assert "#define MODEL_NUMBER_OF_EVENT_INDICATORS 2\n" in c_header(heli)
+    assert "#define MODEL_NUMBER_OF_EVENT_INDICATORS 0\n" in c_header(controller)
+    xml = model_description_xml(controller, []).decode()
+    assert 'numberOfEventIndicators="0"' in xml
