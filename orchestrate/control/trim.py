@@ -166,7 +166,8 @@ def trim(target: Target, fixed: Mapping[str, float], free: Sequence[str],
                     raise _singular(target, free, jac, z, steps)
                 jac_off, scale_off = scaled_jacobian(moved_off[0])
                 if _is_singular(jac_off):
-                    raise _singular(target, free, jac, z, steps)
+                    # named by what stays singular off the point, at the point itself
+                    raise _singular(target, free, jac_off, z, steps)
                 step_offs += 1
                 (z, r), jac, scale = moved_off, jac_off, scale_off
             dz = -np.linalg.lstsq(jac, r, rcond=None)[0] * scale

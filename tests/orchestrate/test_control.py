@@ -277,9 +277,9 @@ def test_trim_an_unknown_without_effect_stays_a_singular_jacobian(fmus):
     with pytest.raises(UserError) as err:
         trim(_from_fmu_start_values(fmus, False), {"theta": 0.0},
              [*HOVER_FREE, "phi"])
-    assert "singular Jacobian at the starting point" in err.value.message
-    assert "phi" in err.value.message
-    assert "start (start values in the scenario) where it acts" in (err.value.fix or "")
+    assert "singular Jacobian at the starting point (u1 = 0, u2 = 0, omega1 = 0, omega2 = 0, " \
+        "phi = 0): phi has no independent effect on dx/dt there" in err.value.message
+    assert (err.value.fix or "").startswith("fix phi instead")
 
 
 # ---- linearize ------------------------------------------------------------------------------
