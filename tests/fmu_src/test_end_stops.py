@@ -271,6 +271,22 @@ def test_model_exchange_events_and_indicators(heli):
         fmu.enterEventMode()
         fmu.dll.fmi2NewDiscreteStates(fmu.component, ctypes.byref(info))
         assert not info.valuesOfContinuousStatesChanged
+        # resting, states set elsewhere are kept as given but the equations use the stop;
+        # the next event update puts them back on it
+        fmu.enterContinuousTimeMode()
+        fmu.setContinuousStates((ctypes.c_double * 6)(0.0, 0.3, -0.5, 0.7, 0.0, 0.0), 6)
+        assert fmu.dll.fmi2GetDerivatives(fmu.component, dx, 6) == fmi2OK
+        assert (dx[0], dx[2], dx[3]) == (0.3, 0.0, 0.0)
+        assert fmu.dll.fmi2GetContinuousStates(fmu.component, state, 6) == fmi2OK
+        assert (state[2], state[3]) == (-0.5, 0.7)
+        assert fmu.getReal([heli.vr["E_pot"]]) == pytest.approx(
+            [potential_energy(Params(), [0, 0, -0.98, 0, 0, 0])], rel=1e-12)
+        fmu.enterEventMode()
+        fmu.dll.fmi2NewDiscreteStates(fmu.component, ctypes.byref(info))
+        assert info.valuesOfContinuousStatesChanged
+        assert fmu.dll.fmi2GetContinuousStates(fmu.component, state, 6) == fmi2OK
+        assert (state[2], state[3]) == (-0.98, 0.0)
+        assert fmu.getInteger([heli.vr["on_stop"]]) == [-1]
         fmu.terminate()
     finally:
         fmu.freeInstance()
