@@ -1,8 +1,8 @@
 """Command line: ``orchestrate run scenario.yaml [--out DIR]``, ``info X.fmu``,
 ``plot RESULT``, ``report RESULT_DIR``, ``validate``, ``sweep``, ``export-ssp``, ``trim``,
-``linearize``. One module per command, each with add_arguments(parser) and command(args) ->
-exit status; the parser is built from them without importing the library, and a command
-imports its library module only when it runs (as fmpy's command line does).
+``linearize``, ``estimate``. One module per command, each with add_arguments(parser) and
+command(args) -> exit status; the parser is built from them without importing the library, and
+a command imports its library module only when it runs (as fmpy's command line does).
 
 Exit status: 0 success, 1 a run stopped by an FMU (partial results written), 2 a mistake in
 the input (one message naming the file, the place and the fix; no traceback), 130 interrupted.
@@ -28,6 +28,7 @@ COMMANDS = {
     "export-ssp": ("export_ssp", "write a scenario as an SSP 1.0 package"),
     "trim": ("trim", "find an operating point (equilibrium) of an instance"),
     "linearize": ("linearize", "linearise an instance: A, B, C, D and its modes"),
+    "estimate": ("estimate", "fit parameters of an instance to measured data"),
 }
 
 

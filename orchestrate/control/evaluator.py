@@ -317,3 +317,33 @@ class Evaluator:
         if not np.all(np.isfinite(columns)):
             raise EvaluationError("the Jacobian has entries that are not finite")
         return (columns[:nx, :nx], columns[:nx, nx:], columns[nx:, :nx], columns[nx:, nx:])
+
+    # -- for parameter estimation (orchestrate.estimate) ------------------------------------
+    def restart(self, values: SetValues, x: FloatArray, u: FloatArray) -> None:
+        """Initialise afresh (fmi2Reset when initialised before) with these parameter and
+        start values, at (x, u): the way to change a `fixed` parameter."""
+        point_vars = {v.name for v in (*self.iface.states, *self.iface.inputs)}
+        self.values = [(v, x_) for v, x_ in values if v.name not in point_vars]
+        try:
+            self._initialise(x, u)
+        except EvaluationError:
+            self._initialised = False   # the next restart starts from fmi2Reset again
+            raise
+
+    def native(self) -> tuple[int, dict[str, int]]:
+        """The instance's C handle and the addresses of its C functions (Model Exchange, after
+        the first evaluation), for compiled callers that evaluate it at many points:
+        ``set_time``, ``set_real``, ``set_states``, ``get_derivatives``,
+        ``get_directional_derivative``, ``get_real`` (the FMI 2.0 signatures)."""
+        fmu = self.fmu
+        if not isinstance(fmu, FMU2Model) or not self._initialised:
+            raise EvaluationError("native calls need an initialised Model Exchange instance")
+        names = {"set_time": "fmi2SetTime", "set_real": "fmi2SetReal",
+                 "set_states": "fmi2SetContinuousStates",
+                 "get_derivatives": "fmi2GetDerivatives",
+                 "get_directional_derivative": "fmi2GetDirectionalDerivative",
+                 "get_real": "fmi2GetReal"}
+        addresses = {key: int(ctypes.cast(getattr(fmu.dll, name), ctypes.c_void_p).value or 0)
+                     for key, name in names.items()}
+        handle = fmu.component
+        return int(handle.value if isinstance(handle, ctypes.c_void_p) else handle), addresses

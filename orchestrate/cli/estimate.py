@@ -1,0 +1,33 @@
+"""``orchestrate estimate ESTIMATION.yaml [--out DIR] [--report] [--no-plot]``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = (
+    "Fit parameters (and initial states) of one FMU instance to measured data: weighted "
+    "nonlinear least squares with exact gradients from forward sensitivities (Model "
+    "Exchange), bounds, 95 % intervals, correlations and identifiability warnings. Writes "
+    "estimate.json, parameters.yaml (for a scenario's fmus.<name>.parameters_from) and plots "
+    "into DIR (default results/<file name>). Exit 0 when the fit converged, 1 when it did "
+    "not, 2 for a mistake in the input (docs/estimation.md).")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("estimation", type=Path, help="estimation YAML file")
+    parser.add_argument("--out", type=Path, metavar="DIR", help="output folder")
+    parser.add_argument("--report", action="store_true", help="also write report.html")
+    parser.add_argument("--no-plot", action="store_true", help="write no plots")
+
+
+def command(args: argparse.Namespace) -> int:
+    from orchestrate.estimate.run import run_estimation
+
+    outcome, files = run_estimation(args.estimation, args.out, plots=not args.no_plot,
+                                    report=args.report)
+    from orchestrate.estimate.output import summary
+    print(summary(outcome))
+    if files:
+        print(f"wrote {files[0].parent}/: " + ", ".join(f.name for f in files))
+    return 0 if outcome.converged else 1

@@ -1,0 +1,2 @@
+"""Parameter estimation: FMU parameters and initial states fitted to measured data
+(docs/estimation.md)."""

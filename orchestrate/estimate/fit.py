@@ -1,0 +1,196 @@
+"""The fit: weighted nonlinear least squares on (measured - simulated) / sigma at the data's
+sample times, by scipy's bounded trust-region method (``least_squares``, ``method='trf'``)
+with the exact Jacobian from the forward sensitivities. The optimiser works on the scaled
+quantities value / scale (orchestrate.estimate.problem.Free.scale), so magnitudes do not
+matter. A trial point the FMU cannot simulate gives non-finite residuals: the trust region
+rejects it and shrinks. Multistart: further starts from a seeded Latin hypercube over the
+bounds; each is fitted, the best kept.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+from scipy.stats import qmc
+
+from orchestrate.estimate.problem import ExperimentData, Problem
+from orchestrate.estimate.sensitivities import Bank, Experiment, SimulationFailed
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class Evaluation:
+    residuals: FloatArray                 # weighted, all fitted experiments
+    jacobian: FloatArray | None           # d residuals / d scaled quantities
+    simulated: dict[str, FloatArray]      # experiment -> nt x ny
+
+
+@dataclass
+class StartResult:
+    start: FloatArray                     # scaled
+    theta: FloatArray | None = None       # scaled solution
+    cost: float = math.inf                # 0.5 * sum of squared weighted residuals
+    converged: bool = False
+    iterations: int = 0
+    message: str = ""
+    active: FloatArray | None = None      # -1 at lower bound, 1 at upper, 0 free
+
+
+@dataclass
+class FitResult:
+    problem: Problem
+    theta: FloatArray                     # scaled solution of the best start
+    best: StartResult
+    starts: list[StartResult]
+    evaluation: Evaluation                # residuals and Jacobian at the solution
+    simulations: int
+    seconds: float
+    method: str = "sensitivities"
+    predictions: dict[str, FloatArray] = field(default_factory=dict)   # validation experiments
+
+
+class Objective:
+    """Weighted residuals and their Jacobian at scaled points; one simulation per experiment
+    gives both (cached for the last point)."""
+
+    def __init__(self, problem: Problem, bank: Bank, tolerance: float):
+        self.problem = problem
+        self.bank = bank
+        self.tolerance = tolerance
+        self.scales = np.array([f.scale for f in problem.free])
+        self.n_p = problem.n_parameters
+        self.simulations = 0
+        self._key: bytes | None = None
+        self._value: Evaluation | None = None
+        self.experiments = {e.name: Experiment(e.times, e.inputs, [v.vr for v in e.outputs])
+                            for e in problem.experiments}
+        self.size = sum(e.measured.size for e in problem.fitted)
+
+    def physical(self, theta: FloatArray) -> FloatArray:
+        return theta * self.scales
+
+    def _x0(self, e: ExperimentData, values: FloatArray) -> FloatArray:
+        x0 = e.x0.copy()
+        for i in e.free:
+            x0[self.problem.free[i].state] = values[i]   # type: ignore[index]
+        return x0
+
+    def simulate(self, theta: FloatArray, experiments: list[ExperimentData],
+                 sensitivities: bool) -> Evaluation:
+        values = self.physical(theta)
+        first = experiments[0]
+        self.bank.set(values[:self.n_p], self._x0(first, values), first.inputs[0])
+        residuals, blocks, simulated = [], [], {}
+        nx = len(first.x0)
+        for e in experiments:
+            x0 = self._x0(e, values)
+            s0 = None
+            if sensitivities:
+                s0 = np.zeros((nx, self.n_p + len(e.free)))
+                for j, i in enumerate(e.free):
+                    s0[self.problem.free[i].state, self.n_p + j] = self.scales[i]
+            self.simulations += 1
+            tr = self.bank.simulate(self.experiments[e.name], x0, s0, self.scales,
+                                    self.tolerance, self.tolerance)
+            simulated[e.name] = tr.y
+            residuals.append(((e.measured - tr.y) / e.sigma).ravel())
+            if sensitivities:
+                block = np.zeros((e.measured.size, len(self.problem.free)))
+                dy = -tr.dy / e.sigma[None, :, None]
+                flat = dy.reshape(e.measured.size, -1)
+                block[:, :self.n_p] = flat[:, :self.n_p]
+                for j, i in enumerate(e.free):
+                    block[:, i] = flat[:, self.n_p + j]
+                blocks.append(block)
+        return Evaluation(np.concatenate(residuals), np.vstack(blocks) if blocks else None,
+                          simulated)
+
+    def evaluate(self, theta: FloatArray) -> Evaluation | None:
+        key = np.asarray(theta, dtype=np.float64).tobytes()
+        if key != self._key:
+            self._key = key
+            try:
+                self._value = self.simulate(theta, self.problem.fitted, True)
+            except SimulationFailed:
+                self._value = None
+        return self._value
+
+    def residuals(self, theta: FloatArray) -> FloatArray:
+        value = self.evaluate(theta)
+        return value.residuals if value is not None else np.full(self.size, np.nan)
+
+    def jacobian(self, theta: FloatArray) -> FloatArray:
+        value = self.evaluate(theta)
+        if value is None or value.jacobian is None:
+            return np.full((self.size, len(self.problem.free)), np.nan)
+        return value.jacobian
+
+
+def starts(problem: Problem) -> list[FloatArray]:
+    """The file's start, then `multistart` Latin-hypercube points over the bounds (scaled;
+    free initial states stay at their starts)."""
+    scales = np.array([f.scale for f in problem.free])
+    first = np.array([f.start for f in problem.free]) / scales
+    out = [first]
+    count = problem.spec.method.multistart
+    if count:
+        n_p = problem.n_parameters
+        sampler = qmc.LatinHypercube(d=n_p, seed=problem.spec.method.seed)
+        lo = np.array([f.lower for f in problem.free[:n_p]])
+        hi = np.array([f.upper for f in problem.free[:n_p]])
+        for row in qmc.scale(sampler.random(count), lo, hi):
+            point = first.copy()
+            point[:n_p] = row / scales[:n_p]
+            out.append(point)
+    return out
+
+
+def fit_start(objective: Objective, theta0: FloatArray, max_iterations: int) -> StartResult:
+    problem = objective.problem
+    scales = objective.scales
+    lo = np.array([f.lower for f in problem.free]) / scales
+    hi = np.array([f.upper for f in problem.free]) / scales
+    result = StartResult(start=theta0)
+    if objective.evaluate(theta0) is None:
+        result.message = "the start cannot be simulated"
+        return result
+    sol = least_squares(objective.residuals, theta0, jac=objective.jacobian, bounds=(lo, hi),
+                        method="trf", x_scale=1.0, ftol=1e-12, xtol=1e-12, gtol=1e-12,
+                        max_nfev=max_iterations)
+    result.theta = np.clip(sol.x, lo, hi)
+    result.cost = float(sol.cost)
+    result.converged = bool(sol.status > 0)
+    result.iterations = int(sol.nfev)
+    result.message = str(sol.message)
+    result.active = sol.active_mask.astype(float)
+    return result
+
+
+def fit(problem: Problem, sensitivities_bank: Bank) -> FitResult:
+    """Fit every start; the best converged one is the result (the best of all when none
+    converged)."""
+    began = time.perf_counter()
+    method = problem.spec.method
+    objective = Objective(problem, sensitivities_bank, method.tolerance)
+    results = [fit_start(objective, s, method.max_iterations) for s in starts(problem)]
+    finished = [r for r in results if r.theta is not None]
+    pool = [r for r in finished if r.converged] or finished
+    if not pool:
+        return FitResult(problem, results[0].start, results[0], results,
+                         Evaluation(np.zeros(0), None, {}), objective.simulations,
+                         time.perf_counter() - began)
+    best = min(pool, key=lambda r: r.cost)
+    assert best.theta is not None
+    evaluation = objective.simulate(best.theta, problem.fitted, True)
+    predictions = {}
+    held_out = [e for e in problem.experiments if e.validation]
+    if held_out:
+        predictions = objective.simulate(best.theta, held_out, False).simulated
+    return FitResult(problem, best.theta, best, results, evaluation, objective.simulations,
+                     time.perf_counter() - began, predictions=predictions)

@@ -1,0 +1,69 @@
+"""One estimation from its file to its results: read and check the file, bind it to the
+FMU and the data, fit, analyse, write."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from orchestrate.control.evaluator import EvaluationError
+from orchestrate.errors import UserError
+from orchestrate.estimate.fit import FitResult, fit
+from orchestrate.estimate.output import Outcome, residual_table, write_outputs, write_report
+from orchestrate.estimate.problem import Problem, build_problem
+from orchestrate.estimate.sensitivities import Bank
+from orchestrate.estimate.spec import load_estimation
+from orchestrate.estimate.statistics import analyse
+
+
+def default_out(file: Path) -> Path:
+    return Path("results") / file.stem
+
+
+def estimate_problem(problem: Problem) -> FitResult:
+    tgt = problem.target
+    time0 = min(float(e.times[0]) for e in problem.experiments)
+    try:
+        bank = Bank(tgt.definition.model, tgt.iface, tgt.values, problem.parameters, time0,
+                    problem.spec.instance)
+    except EvaluationError as exc:
+        raise UserError(f"{problem.spec.instance}: cannot instantiate the FMU: {exc}",
+                        tgt.where) from None
+    with bank:
+        return fit(problem, bank)
+
+
+def outcome_of(result: FitResult) -> Outcome:
+    problem = result.problem
+    best = result.best
+    if best.theta is None or result.evaluation.jacobian is None:
+        return Outcome(result, None, {}, {}, "failed")
+    scales = np.array([f.scale for f in problem.free])
+    stats = analyse([f.name for f in problem.free], result.theta * scales, scales,
+                    np.array([f.start for f in problem.free]),
+                    np.array([f.lower for f in problem.free]),
+                    np.array([f.upper for f in problem.free]), result.evaluation.jacobian)
+    residuals = {e.name: residual_table(e, result.evaluation.simulated[e.name])
+                 for e in problem.fitted}
+    validation = {e.name: residual_table(e, result.predictions[e.name])
+                  for e in problem.experiments if e.validation}
+    return Outcome(result, stats, residuals, validation,
+                   "converged" if best.converged else "not converged")
+
+
+def run_estimation(file: Path, out: Path | None = None, plots: bool = True,
+                   report: bool = False) -> tuple[Outcome, list[Path]]:
+    spec, src = load_estimation(file)
+    problem = build_problem(spec, src)
+    outcome = outcome_of(estimate_problem(problem))
+    folder = out if out is not None else default_out(file)
+    files = write_outputs(outcome, folder)
+    images: list[tuple[str, bytes]] = []
+    if (plots or report) and outcome.stats is not None:
+        from orchestrate.estimate.plots import write_plots
+        images = write_plots(outcome, folder)
+        files += [folder / p for p in sorted(p.name for p in folder.glob("*.png"))]
+    if report:
+        files.append(write_report(outcome, folder, images))
+    return outcome, files
