@@ -35,6 +35,7 @@ from orchestrate.run.checks import (
 )
 from orchestrate.run.graph import Connection, VarRef, find_algebraic_loop, gauss_seidel_order
 from orchestrate.run.signals import PanelSpec, Signal, Wiring, check_panels
+from orchestrate.scenario.parameter_file import parameter_values
 from orchestrate.scenario.point import start_values
 from orchestrate.scenario.schema import ScalarValue, Scenario
 from orchestrate.scenario.stimuli import (
@@ -437,6 +438,10 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
     for name, entry in scenario.fmus.items():
         model = _load_model(scenario, name, cache, cosimulation)
         values = _instance_values(scenario, name, model)
+        if entry.parameters_from is not None:   # the file's values unless parameters: names them
+            values += [(v, x) for v, x in parameter_values(
+                (scenario.base_dir / entry.parameters_from).resolve(), model, name,
+                scenario.where("fmus", name, "parameters_from")) if v.name not in entry.parameters]
         if entry.start_from is not None:   # the point's values unless start: names them
             points[name] = start_values((scenario.base_dir / entry.start_from).resolve(),
                                         model, name, scenario.where("fmus", name, "start_from"))

@@ -66,6 +66,10 @@ class FmuEntry(Strict):
         None, description="operating-point JSON file (orchestrate trim --out), relative to "
                           "the scenario file: its states become start values, its inputs "
                           "constant stimuli; start: entries, stimuli and connections win")
+    parameters_from: str | None = Field(
+        None, description="parameter file (orchestrate estimate's parameters.yaml), relative "
+                          "to the scenario file: its values become parameter values; "
+                          "parameters: entries win")
 
 
 class Experiment(Strict):
