@@ -5,10 +5,17 @@ quantities value / scale (orchestrate.estimate.problem.Free.scale), so magnitude
 matter. A trial point the FMU cannot simulate gives non-finite residuals: the trust region
 rejects it and shrinks. Multistart: further starts from a seeded Latin hypercube over the
 bounds; each is fitted, the best kept.
+
+Growing horizon (``method.horizon: growing``, the default): a single-shooting simulation
+that starts far from the data drifts away from them (the azimuth integrates every error), and
+the cost becomes a maze of small steps. So each start is first fitted to the data's first
+2.5 s, then 5 s, 10 s, ... (windows up to half the longest experiment), each fit starting
+from the last, and finally to all the data; only the last fit's result counts.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -59,7 +66,8 @@ class Objective:
     """Weighted residuals and their Jacobian at scaled points; one simulation per experiment
     gives both (cached for the last point)."""
 
-    def __init__(self, problem: Problem, bank: Bank, tolerance: float):
+    def __init__(self, problem: Problem, bank: Bank, tolerance: float,
+                 finite_differences: bool = False):
         self.problem = problem
         self.bank = bank
         self.tolerance = tolerance
@@ -71,6 +79,7 @@ class Objective:
         self.experiments = {e.name: Experiment(e.times, e.inputs, [v.vr for v in e.outputs])
                             for e in problem.experiments}
         self.size = sum(e.measured.size for e in problem.fitted)
+        self.finite_differences = finite_differences
 
     def physical(self, theta: FloatArray) -> FloatArray:
         return theta * self.scales
@@ -116,7 +125,8 @@ class Objective:
         if key != self._key:
             self._key = key
             try:
-                self._value = self.simulate(theta, self.problem.fitted, True)
+                self._value = self.simulate(theta, self.problem.fitted,
+                                            not self.finite_differences)
             except SimulationFailed:
                 self._value = None
         return self._value
@@ -160,7 +170,8 @@ def fit_start(objective: Objective, theta0: FloatArray, max_iterations: int) -> 
     if objective.evaluate(theta0) is None:
         result.message = "the start cannot be simulated"
         return result
-    sol = least_squares(objective.residuals, theta0, jac=objective.jacobian, bounds=(lo, hi),
+    jac = "2-point" if objective.finite_differences else objective.jacobian
+    sol = least_squares(objective.residuals, theta0, jac=jac, bounds=(lo, hi),
                         method="trf", x_scale=1.0, ftol=1e-12, xtol=1e-12, gtol=1e-12,
                         max_nfev=max_iterations)
     result.theta = np.clip(sol.x, lo, hi)
@@ -172,25 +183,78 @@ def fit_start(objective: Objective, theta0: FloatArray, max_iterations: int) -> 
     return result
 
 
-def fit(problem: Problem, sensitivities_bank: Bank) -> FitResult:
-    """Fit every start; the best converged one is the result (the best of all when none
-    converged)."""
-    began = time.perf_counter()
+HORIZON = 2.5     # seconds: the first window of the growing horizon
+
+
+def windows(problem: Problem) -> list[float]:
+    """The growing horizon's windows (seconds from each experiment's start); the last is
+    all the data (inf)."""
+    if problem.spec.method.horizon != "growing":
+        return [math.inf]
+    longest = max(float(e.times[-1] - e.times[0]) for e in problem.fitted)
+    out, w = [], HORIZON
+    while w <= longest / 2:
+        out.append(w)
+        w *= 2
+    return [*out, math.inf]
+
+
+def truncated(problem: Problem, window: float) -> Problem:
+    """The problem with each experiment cut to its first `window` seconds."""
+    if math.isinf(window):
+        return problem
+    cut = []
+    for e in problem.experiments:
+        n = int(np.searchsorted(e.times, e.times[0] + window, side="right"))
+        n = max(n, 2)
+        cut.append(dataclasses.replace(e, times=e.times[:n], inputs=e.inputs[:n],
+                                       measured=e.measured[:n]))
+    return dataclasses.replace(problem, experiments=cut)
+
+
+def fit_growing(problem: Problem, bank: Bank, theta0: FloatArray,
+                finite_differences: bool, counter: list[int]) -> StartResult:
+    """One start through the growing horizon; counter[0] accumulates simulations."""
     method = problem.spec.method
-    objective = Objective(problem, sensitivities_bank, method.tolerance)
-    results = [fit_start(objective, s, method.max_iterations) for s in starts(problem)]
+    theta = theta0
+    result = StartResult(start=theta0)
+    for window in windows(problem):
+        objective = Objective(truncated(problem, window), bank, method.tolerance,
+                              finite_differences)
+        result = fit_start(objective, theta, method.max_iterations)
+        counter[0] += objective.simulations
+        if result.theta is None:
+            break
+        theta = result.theta
+    result.start = theta0
+    return result
+
+
+def fit(problem: Problem, sensitivities_bank: Bank, finite_differences: bool = False
+        ) -> FitResult:
+    """Fit every start; the best converged one is the result (the best of all when none
+    converged). finite_differences: scipy's 2-point differences of whole simulations instead
+    of the sensitivities (the benchmark's comparison; the bank may then have none)."""
+    began = time.perf_counter()
+    counter = [0]
+    results = [fit_growing(problem, sensitivities_bank, s, finite_differences, counter)
+               for s in starts(problem)]
+    objective = Objective(problem, sensitivities_bank, problem.spec.method.tolerance)
     finished = [r for r in results if r.theta is not None]
     pool = [r for r in finished if r.converged] or finished
     if not pool:
         return FitResult(problem, results[0].start, results[0], results,
-                         Evaluation(np.zeros(0), None, {}), objective.simulations,
+                         Evaluation(np.zeros(0), None, {}), counter[0],
                          time.perf_counter() - began)
     best = min(pool, key=lambda r: r.cost)
     assert best.theta is not None
-    evaluation = objective.simulate(best.theta, problem.fitted, True)
+    evaluation = objective.simulate(best.theta, problem.fitted,
+                                    sensitivities_bank.sensitivities)
     predictions = {}
     held_out = [e for e in problem.experiments if e.validation]
     if held_out:
         predictions = objective.simulate(best.theta, held_out, False).simulated
-    return FitResult(problem, best.theta, best, results, evaluation, objective.simulations,
-                     time.perf_counter() - began, predictions=predictions)
+    return FitResult(problem, best.theta, best, results, evaluation,
+                     counter[0] + objective.simulations, time.perf_counter() - began,
+                     method="finite-differences" if finite_differences else "sensitivities",
+                     predictions=predictions)

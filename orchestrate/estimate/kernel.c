@@ -51,11 +51,21 @@ typedef struct {
 
 #define CHECK(call) do { if ((call) > 1) return 1; } while (0)
 
+/* the inputs are set once per sample interval on every instance (set_inputs); a point is
+   the time and the states */
 static int point(const problem_t *P, const inst_t *in, double t, const double *u,
                  const double *x) {
+    (void)u;
     CHECK(in->set_time(in->c, t));
-    if (P->nu > 0) CHECK(in->set_real(in->c, P->u_vr, (size_t)P->nu, u));
     CHECK(in->set_states(in->c, x, (size_t)P->nx));
+    return 0;
+}
+
+static int set_inputs(const problem_t *P, const double *u) {
+    int j;
+    if (P->nu == 0) return 0;
+    for (j = 0; j < P->ninst; j++)
+        CHECK(P->inst[j].set_real(P->inst[j].c, P->u_vr, (size_t)P->nu, u));
     return 0;
 }
 
@@ -66,9 +76,29 @@ static int rhs(problem_t *P, double t, const double *u, const double *z, double 
     P->rhs_count++;
     if ((r = point(P, base, t, u, z)) != 0) return r;
     CHECK(base->get_der(base->c, dz, (size_t)nx));
-    for (s = 0; s < P->ns; s++)
-        CHECK(base->get_dd(base->c, P->dx_vr, (size_t)nx, P->x_vr, (size_t)nx,
-                           z + nx + s * nx, dz + nx + s * nx));
+    if (P->ns > nx) {          /* fewer calls: the Jacobian by unit seeds, then J S */
+        double J[MAX_X * MAX_X], seed[MAX_X];
+        for (i = 0; i < nx; i++) seed[i] = 0.0;
+        for (k = 0; k < nx; k++) {
+            seed[k] = 1.0;
+            CHECK(base->get_dd(base->c, P->dx_vr, (size_t)nx, P->x_vr, (size_t)nx, seed,
+                               J + k * nx));   /* column k */
+            seed[k] = 0.0;
+        }
+        for (s = 0; s < P->ns; s++) {
+            const double *S = z + nx + s * nx;
+            double *dS = dz + nx + s * nx;
+            for (i = 0; i < nx; i++) {
+                double acc = 0.0;
+                for (k = 0; k < nx; k++) acc += J[k * nx + i] * S[k];
+                dS[i] = acc;
+            }
+        }
+    } else {
+        for (s = 0; s < P->ns; s++)
+            CHECK(base->get_dd(base->c, P->dx_vr, (size_t)nx, P->x_vr, (size_t)nx,
+                               z + nx + s * nx, dz + nx + s * nx));
+    }
     for (k = 0; k < P->np; k++) {
         const inst_t *plus = &P->inst[1 + 2 * k], *minus = &P->inst[2 + 2 * k];
         if ((r = point(P, plus, t, u, z)) != 0) return r;
@@ -164,6 +194,7 @@ int sens_integrate(const void *const *handles, const void *const *functions, int
         const double *uj = u + (size_t)j * (size_t)nu;
         double t = times[j];
         memcpy(X + (size_t)j * (size_t)N, z, sizeof(double) * (size_t)N);
+        if ((r = set_inputs(&P, uj)) != 0) { stats[3] = j; goto done; }
         if ((r = outputs(&P, t, uj, z, Y + (size_t)j * (size_t)ny,
                          dY + (size_t)j * (size_t)ny * (size_t)ns)) != 0) {
             stats[3] = j;

@@ -63,6 +63,7 @@ class Bank:
         except BaseException:
             self.close()
             raise
+        self._sensitivities = sensitivities
         self.natives: list[Native] = []
         self.steps = np.zeros(len(self.parameters))
         self.vrs = {"dx": [v.vr for v in iface.derivatives], "x": [v.vr for v in iface.states],
@@ -81,7 +82,7 @@ class Bank:
 
     @property
     def sensitivities(self) -> bool:
-        return len(self.evaluators) > 1
+        return self._sensitivities
 
     def set(self, p: FloatArray, x: FloatArray, u: FloatArray) -> None:
         """Initialise every instance for the parameter vector p (physical values);

@@ -112,8 +112,10 @@ def analyse(names: list[str], values: FloatArray, scales: FloatArray, starts: Fl
                 warnings.append(f"{worst} is not identifiable from these experiments "
                                 f"(singular direction {_direction(names, vector)}, relative "
                                 f"singular value {s / s_norm[0]:.1e})")
+    in_flat = {n for f in flats for n, c in f.items() if abs(c) > 0.1}
     for e in estimates:
-        if np.isfinite(e.std) and e.value != 0 and e.std > abs(e.value):
+        if e.name not in in_flat and np.isfinite(e.std) and e.value != 0 \
+                and e.std > abs(e.value):
             warnings.append(f"{e.name} is poorly determined: its standard error "
                             f"{e.std:.3g} exceeds its value")
     condition = float(singular[0] / singular[-1]) if n and singular[-1] > 0 else float("inf")

@@ -66,5 +66,5 @@ def test_sensitivities_match_central_differences_of_simulations(
                     error = np.max(np.abs(fd[:, j] - sens[:, j, k])) / np.max(
                         np.abs(sens[:, j, k]))
                     worst = max(worst, error)
-                    assert error <= 1e-5, (NAMES + ["dtheta0"])[k]
+                    assert error <= 1e-5, [*NAMES, "dtheta0"][k]
     print(f"worst relative error (corrected={corrected}): {worst:.2e}")

@@ -1,0 +1,137 @@
+"""orchestrate.estimate on synthetic data made by the independent reference model: recovery
+of the truth, interval coverage over many noise seeds, identifiability warnings, bounds,
+validation experiments."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from helirig.reference.synthetic import measured
+from orchestrate.estimate.fit import fit
+from orchestrate.estimate.run import estimate_problem, outcome_of
+from orchestrate.estimate.sensitivities import Bank
+from tests.orchestrate.estimate_support import experiment, problem_of, trajectory, write_case
+
+PRINTED = {"C1": 2.5e-5, "T1": 1.1, "D1": 2.9e-7, "C2": 1.58e-6, "T2": 0.33}
+OFF = {"C1": 1.12, "T1": 0.85, "D1": 1.15, "C2": 0.90, "T2": 1.18}    # truth / printed
+
+
+def _bounds(names: list[str]) -> dict[str, dict[str, float]]:
+    return {n: {"start": PRINTED[n], "min": 0.4 * PRINTED[n], "max": 2.5 * PRINTED[n]}
+            for n in names}
+
+
+def _truth(names: list[str]) -> dict[str, float]:
+    return {n: PRINTED[n] * OFF[n] for n in names}
+
+
+def test_recovers_the_truth_within_one_percent_on_a_rich_experiment(
+        fmus: dict[str, Path], tmp_path: Path) -> None:
+    names = list(PRINTED)
+    truth = _truth(names)
+    c = trajectory(tuple(truth.items()), 11, 20.0, 0.05)
+    file = write_case(tmp_path, fmus, _bounds(names),
+                      [(experiment("rich", "rich.csv"), c, 5)])
+    outcome = outcome_of(estimate_problem(problem_of(file)))
+    assert outcome.converged
+    assert outcome.stats is not None
+    by_name = {e.name: e for e in outcome.stats.estimates}
+    for n in names:
+        assert abs(by_name[n].value / truth[n] - 1) < 0.01, n
+        assert by_name[n].ci95[0] < truth[n] < by_name[n].ci95[1], n
+    assert abs(by_name["rich.dtheta"].value - 0.05) < 5e-3
+    for signal in outcome.residuals["rich"].values():
+        assert 0.9 < signal["rms_over_sigma"] < 1.1
+
+
+def test_intervals_cover_the_truth_in_88_to_99_percent_of_noise_seeds(
+        fmus: dict[str, Path], tmp_path: Path) -> None:
+    """60 noise seeds on one reference trajectory, each fitted by the real estimator on
+    simulations of the FMU; 3 parameters and a free initial state: 240 intervals."""
+    names = ["C1", "T1", "C2"]
+    truth = {**_truth(names), "short.dtheta": -0.08}
+    c = trajectory(tuple(_truth(names).items()), 21, 3.0, -0.08)
+    file = write_case(tmp_path, fmus, _bounds(names),
+                      [(experiment("short", "short.csv"), c, 0)])
+    problem = problem_of(file)
+    tgt = problem.target
+    covered = total = 0
+    with Bank(tgt.definition.model, tgt.iface, tgt.values, problem.parameters, 0.0,
+              "heli") as bank:
+        for seed in range(1000, 1060):
+            data = measured(c, seed)
+            problem.experiments[0].measured = np.column_stack([data["theta"], data["phi"]])
+            outcome = outcome_of(fit(problem, bank))
+            assert outcome.converged and outcome.stats is not None
+            for e in outcome.stats.estimates:
+                total += 1
+                covered += e.ci95[0] <= truth[e.name] <= e.ci95[1]
+    fraction = covered / total
+    print(f"coverage {covered}/{total} = {fraction:.3f}")
+    assert 0.88 <= fraction <= 0.99
+
+
+def test_flags_k1_with_C1_when_only_the_thrust_matters(fmus: dict[str, Path],
+                                                       tmp_path: Path) -> None:
+    """Constant u1, only theta fitted, omega1's initial value free: the data see only
+    C1·omega1², with omega1 = u1/k1 + (omega1(0) - u1/k1)·exp(-t/T1), so C1 ∝ k1² with
+    omega1(0) ∝ 1/k1 leaves the fit unchanged: relative direction (2, 1, -1)/√6. (R1's
+    reaction torque D1·omega1² would let phi, and through the centrifugal term theta, see
+    k1: D1 = 0 in the truth and the scenario.)"""
+    params = {"C1": {"start": 2.5e-5, "min": 1e-5, "max": 5e-5},
+              "k1": {"start": 1.0e-2, "min": 0.5e-2, "max": 2e-2}}
+    c = trajectory((("C1", 2.6e-5), ("k1", 1.05e-2), ("D1", 0.0)), 31, 4.0, 0.0,
+                   constant_u1=2.0)
+    start = {"theta": -2.2293, "dtheta": 0.0, "omega2": -205.3}
+    entry = experiment("flat", "flat.csv", outputs=("theta",), free=("omega1",), start=start)
+    file = write_case(tmp_path, fmus, params, [(entry, c, 3)], fixed={"D1": 0.0})
+    outcome = outcome_of(estimate_problem(problem_of(file)))
+    assert outcome.stats is not None
+    flats = outcome.stats.flat_directions
+    assert len(flats) == 1
+    direction = np.array([flats[0]["C1"], flats[0]["k1"], flats[0]["flat.omega1"]])
+    direction *= np.sign(direction[0])
+    assert np.allclose(direction, np.array([2.0, 1.0, -1.0]) / np.sqrt(6.0), atol=0.02)
+    assert any("not identifiable" in w and "k1" in w and "C1" in w
+               for w in outcome.stats.warnings)
+
+
+def test_a_bound_is_never_left_and_a_parameter_at_it_is_flagged(fmus: dict[str, Path],
+                                                                 tmp_path: Path) -> None:
+    names = ["C1", "T1"]
+    truth = _truth(names)                       # T1 = 0.935: above the bound below
+    c = trajectory(tuple(truth.items()), 41, 4.0)
+    params = {"C1": {"start": 2.5e-5, "min": 1e-5, "max": 5e-5},
+              "T1": {"start": 0.8, "min": 0.5, "max": 0.9}}
+    file = write_case(tmp_path, fmus, params, [(experiment("b", "b.csv", free=()), c, 4)])
+    outcome = outcome_of(estimate_problem(problem_of(file)))
+    assert outcome.stats is not None
+    t1 = next(e for e in outcome.stats.estimates if e.name == "T1")
+    assert t1.value <= 0.9 and t1.at_bound == "upper"
+    assert t1.ci95[1] == 0.9                    # one-sided: the bound closes it
+    assert any("T1 is at its upper bound" in w for w in outcome.stats.warnings)
+
+
+def test_validation_experiments_are_predicted_not_fitted(fmus: dict[str, Path],
+                                                         tmp_path: Path) -> None:
+    names = ["C1", "T1"]
+    truth = _truth(names)
+    fitted = trajectory(tuple(truth.items()), 51, 3.0)
+    held = trajectory(tuple(truth.items()), 52, 3.0)
+    file = write_case(tmp_path, fmus, _bounds(names),
+                      [(experiment("a", "a.csv", free=()), fitted, 6),
+                       (experiment("v", "v.csv", free=()), held, 7)], validation=["v"])
+    problem = problem_of(file)
+    first = outcome_of(estimate_problem(problem))
+    problem.experiments[1].measured = problem.experiments[1].measured + 0.05  # spoil it
+    second = outcome_of(estimate_problem(problem))
+    assert first.stats is not None and second.stats is not None
+    for a, b in zip(first.stats.estimates, second.stats.estimates, strict=True):
+        assert a.value == b.value                 # the held-out data do not move the fit
+    assert list(first.residuals) == ["a"] and list(first.validation) == ["v"]
+    assert first.validation["v"]["heli.theta"]["rms_over_sigma"] < 1.2
+    assert second.validation["v"]["heli.theta"]["rms_over_sigma"] > 20
+
+
