@@ -218,15 +218,18 @@ def fit_growing(problem: Problem, bank: Bank, theta0: FloatArray,
     method = problem.spec.method
     theta = theta0
     result = StartResult(start=theta0)
+    iterations = 0
     for window in windows(problem):
         objective = Objective(truncated(problem, window), bank, method.tolerance,
                               finite_differences)
         result = fit_start(objective, theta, method.max_iterations)
         counter[0] += objective.simulations
+        iterations += result.iterations
         if result.theta is None:
             break
         theta = result.theta
     result.start = theta0
+    result.iterations = iterations
     return result
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from orchestrate.control.evaluator import MODEL_EXCHANGE
 from orchestrate.control.target import Target, target
 from orchestrate.errors import Location, UserError, close_matches
 from orchestrate.estimate.data import read_table
@@ -186,6 +187,12 @@ def build_problem(spec: EstimationFile, src: Source) -> Problem:
         raise UserError(f"scenario {spec.scenario} not found", src.where(("scenario",)),
                         "the path is relative to the estimation file")
     tgt = target(scenario, spec.instance)
+    if tgt.iface.kind != MODEL_EXCHANGE:
+        raise UserError(f"{spec.instance} ({tgt.fmu_name}) has no Model Exchange interface: "
+                        "estimation needs one (its state derivatives and sensitivities are "
+                        "integrated by orchestrate); Co-Simulation-only FMUs are not supported "
+                        "yet", src.where(("instance",)),
+                        "export the FMU with Model Exchange")
     variables, free = _parameters(spec, src, tgt)
     experiments = [_experiment(i, e, spec, src, tgt, free)
                    for i, e in enumerate(spec.experiments)]
