@@ -16,7 +16,10 @@
     DOP853 on helirig/reference/model.rhs at the tolerance that gives the same maximum error
     against a tight reference;
 (g) a 200-run sweep (scenarios/sweep_montecarlo.yaml) on one and on two dask workers;
-(h) the same sweep's runs per second per worker, compiled loop against the Python loop.
+(h) the same sweep's runs per second per worker, compiled loop against the Python loop;
+(i) a parameter estimation by finite differences of whole simulations against the same fit
+    with forward sensitivities (benchmarks/estimation.py);
+(j) the estimation of the issue's size (5 parameters, 3 x 20 s of 10 ms data) against 15 s.
 
 Nothing is asserted about the times: the table reports them (docs/performance.md).
 """
@@ -42,6 +45,7 @@ import numpy as np
 import yaml
 
 from benchmarks.common import ROOT, Row, best_of, closed_loop_data, find_fmus, seconds
+from benchmarks.estimation import bench_estimation
 
 # ---- (a) (b) (c): the closed loop against the compiled floor --------------------------------
 
@@ -445,6 +449,7 @@ def main(argv: list[str] | None = None) -> int:
             ("(f)", lambda: [bench_rhs(fmus, mid, tmp)]),
             ("(g) (h)", lambda: bench_sweep(fmus, 16 if short else 200,
                                             2.0 if short else 20.0, tmp)),
+            ("(i) (j)", lambda: bench_estimation(fmus, short)),
         ]
         for tag, case in cases:
             try:

@@ -26,7 +26,7 @@ def test_short_benchmarks_print_every_line(fmus: dict[str, Path]) -> None:
     assert proc.returncode == 0, proc.stdout + proc.stderr
     out = proc.stdout
     assert out.startswith("python -m benchmarks.run --short: "), out
-    for tag in ("(a)", "(b)", "(c)", "(d)", "(e)", "(f)", "(g)", "(h)"):
+    for tag in ("(a)", "(b)", "(c)", "(d)", "(e)", "(f)", "(g)", "(h)", "(i)", "(j)"):
         block = re.search(rf"^{re.escape(tag)} .*\n(.*)\n", out, re.MULTILINE)
         assert block is not None, f"no line for {tag}:\n{out}"
         line = block.group(1)

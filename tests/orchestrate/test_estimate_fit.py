@@ -135,3 +135,28 @@ def test_validation_experiments_are_predicted_not_fitted(fmus: dict[str, Path],
     assert second.validation["v"]["heli.theta"]["rms_over_sigma"] > 20
 
 
+
+
+def test_multistart_finds_the_global_fit_past_a_local_minimum(fmus: dict[str, Path],
+                                                              tmp_path: Path) -> None:
+    """The counterweight distance l_w from 20 s of swinging (truth 0.112 m): over all the
+    data at once the cost falls from a start at 0.075 m towards the lower bound 0.0705 m (a
+    local minimum at the bound, behind a ridge near 0.084 m); Latin-hypercube starts over the
+    bounds reach the global one."""
+    c = trajectory((("l_w", 0.112),), 71, 20.0, 0.0)
+    params = {"l_w": {"start": 0.075, "min": 0.0705, "max": 0.119}}
+    outcomes = {}
+    for count in (0, 4):
+        folder = tmp_path / f"ms{count}"
+        folder.mkdir()
+        file = write_case(folder, fmus, params, [(experiment("osc", "osc.csv", free=()), c, 8)],
+                          method={"horizon": "full", "multistart": count, "seed": 0})
+        outcomes[count] = outcome_of(estimate_problem(problem_of(file)))
+    alone, several = outcomes[0].stats, outcomes[4].stats
+    assert alone is not None and several is not None
+    assert alone.estimates[0].at_bound == "lower"              # the local minimum
+    assert abs(several.estimates[0].value / 0.112 - 1) < 0.01  # the global one
+    costs = [s.cost for s in outcomes[4].fit.starts]
+    assert len(costs) == 5 and outcomes[4].fit.best.cost == min(costs)
+    assert max(costs) > 100 * min(costs)                       # some starts found the other
+    assert outcomes[0].fit.best.cost > 100 * outcomes[4].fit.best.cost
