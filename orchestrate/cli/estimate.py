@@ -1,4 +1,5 @@
-"""``orchestrate estimate ESTIMATION.yaml [--out DIR] [--report] [--no-plot]``."""
+"""``orchestrate estimate ESTIMATION.yaml [--out DIR] [--workers N | --scheduler ADDRESS]
+[--report] [--no-plot]``."""
 
 from __future__ import annotations
 
@@ -17,6 +18,12 @@ DESCRIPTION = (
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("estimation", type=Path, help="estimation YAML file")
     parser.add_argument("--out", type=Path, metavar="DIR", help="output folder")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N",
+                       help="finite differences of whole simulations (Co-Simulation FMUs) on "
+                            "N local dask worker processes")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="... on the workers of a running dask scheduler")
     parser.add_argument("--report", action="store_true", help="also write report.html")
     parser.add_argument("--no-plot", action="store_true", help="write no plots")
 
@@ -24,8 +31,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def command(args: argparse.Namespace) -> int:
     from orchestrate.estimate.run import run_estimation
 
+    if args.workers is not None and args.workers < 1:
+        from orchestrate.errors import UserError
+        raise UserError(f"--workers {args.workers}: need at least one", None,
+                        "give --workers N with N >= 1")
     outcome, files = run_estimation(args.estimation, args.out, plots=not args.no_plot,
-                                    report=args.report)
+                                    report=args.report, workers=args.workers,
+                                    scheduler=args.scheduler)
     from orchestrate.estimate.output import summary
     print(summary(outcome))
     if files:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -100,6 +101,7 @@ class Objective:
         for e in experiments:
             x0 = self._x0(e, values)
             s0 = None
+            sensitivities = sensitivities and self.bank.sensitivities
             if sensitivities:
                 s0 = np.zeros((nx, self.n_p + len(e.free)))
                 for j, i in enumerate(e.free):
@@ -212,16 +214,18 @@ def truncated(problem: Problem, window: float) -> Problem:
     return dataclasses.replace(problem, experiments=cut)
 
 
-def fit_growing(problem: Problem, bank: Bank, theta0: FloatArray,
-                finite_differences: bool, counter: list[int]) -> StartResult:
+Objectives = Callable[[Problem], "Objective"]
+
+
+def fit_growing(problem: Problem, objectives: Objectives, theta0: FloatArray,
+                counter: list[int]) -> StartResult:
     """One start through the growing horizon; counter[0] accumulates simulations."""
     method = problem.spec.method
     theta = theta0
     result = StartResult(start=theta0)
     iterations = 0
     for window in windows(problem):
-        objective = Objective(truncated(problem, window), bank, method.tolerance,
-                              finite_differences)
+        objective = objectives(truncated(problem, window))
         result = fit_start(objective, theta, method.max_iterations)
         counter[0] += objective.simulations
         iterations += result.iterations
@@ -233,16 +237,23 @@ def fit_growing(problem: Problem, bank: Bank, theta0: FloatArray,
     return result
 
 
-def fit(problem: Problem, sensitivities_bank: Bank, finite_differences: bool = False
-        ) -> FitResult:
+def fit(problem: Problem, bank: Bank | None, finite_differences: bool = False,
+        objectives: Objectives | None = None, method: str | None = None) -> FitResult:
     """Fit every start; the best converged one is the result (the best of all when none
-    converged). finite_differences: scipy's 2-point differences of whole simulations instead
-    of the sensitivities (the benchmark's comparison; the bank may then have none)."""
+    converged). With the bank: its sensitivities, or (finite_differences) scipy's 2-point
+    differences of whole simulations (the benchmark's comparison; the bank may then have no
+    sensitivities). objectives: another source of residuals and Jacobians per (truncated)
+    problem (orchestrate.estimate.cosim), `method` its name for the results."""
     began = time.perf_counter()
     counter = [0]
-    results = [fit_growing(problem, sensitivities_bank, s, finite_differences, counter)
-               for s in starts(problem)]
-    objective = Objective(problem, sensitivities_bank, problem.spec.method.tolerance)
+    if objectives is None:
+        assert bank is not None
+        tolerance = problem.spec.method.tolerance
+
+        def objectives(p: Problem) -> Objective:
+            return Objective(p, bank, tolerance, finite_differences)
+    results = [fit_growing(problem, objectives, s, counter) for s in starts(problem)]
+    objective = objectives(problem)
     finished = [r for r in results if r.theta is not None]
     pool = [r for r in finished if r.converged] or finished
     if not pool:
@@ -251,13 +262,13 @@ def fit(problem: Problem, sensitivities_bank: Bank, finite_differences: bool = F
                          time.perf_counter() - began)
     best = min(pool, key=lambda r: r.cost)
     assert best.theta is not None
-    evaluation = objective.simulate(best.theta, problem.fitted,
-                                    sensitivities_bank.sensitivities)
+    evaluation = objective.simulate(best.theta, problem.fitted, True)
     predictions = {}
     held_out = [e for e in problem.experiments if e.validation]
     if held_out:
         predictions = objective.simulate(best.theta, held_out, False).simulated
     return FitResult(problem, best.theta, best, results, evaluation,
                      counter[0] + objective.simulations, time.perf_counter() - began,
-                     method="finite-differences" if finite_differences else "sensitivities",
+                     method=method or ("finite-differences" if finite_differences
+                                       else "sensitivities"),
                      predictions=predictions)

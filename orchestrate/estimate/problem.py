@@ -16,12 +16,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.control.evaluator import MODEL_EXCHANGE
+from orchestrate.control.evaluator import CO_SIMULATION, MODEL_EXCHANGE, Interface
 from orchestrate.control.target import Target, target
 from orchestrate.errors import Location, UserError, close_matches
 from orchestrate.estimate.data import read_table
 from orchestrate.estimate.spec import EstimationFile, ExperimentSpec
 from orchestrate.fmi.fmu_io import Variable
+from orchestrate.fmi.names import REAL
+from orchestrate.run.system import System, build_system
+from orchestrate.scenario.load import load_scenario
 from orchestrate.scenario.source import Source
 from orchestrate.scenario.stimuli import evaluate
 
@@ -180,19 +183,64 @@ def _experiment(i: int, e: ExperimentSpec, spec: EstimationFile, src: Source, tg
                           x0, indices, e.name in spec.validation)
 
 
+def _cosim_target(system: System, instance: str) -> Target:
+    """The instance of a Co-Simulation-only FMU: its "states" are the Real variables with a
+    start value to set (initial exact or approx), its inputs and outputs the Real ones."""
+    definition = system.instances[instance]
+    model = definition.model
+    real = [v for v in model.variables.values() if v.type == REAL]
+    states = tuple(v for v in real if v.settable_before_init
+                   and v.causality not in ("parameter", "input"))
+    iface = Interface(kind=CO_SIMULATION, analytic=False, states=states, derivatives=(),
+                      inputs=tuple(v for v in real if v.causality == "input"),
+                      outputs=tuple(v for v in real if v.causality == "output"))
+    values = {v.name: x for v, x in definition.values}
+
+    def start(v: Variable) -> float:
+        x = values.get(v.name, v.start_value)
+        return float(x) if isinstance(x, int | float) else 0.0
+    x0 = np.array([start(v) for v in iface.states], dtype=np.float64)
+    u0 = np.array([start(v) for v in iface.inputs], dtype=np.float64)
+    return Target(system=system, instance=instance, iface=iface, time=system.start, x0=x0,
+                  u0=u0)
+
+
+def _target(scenario: Path, spec: EstimationFile, src: Source) -> Target:
+    """The instance through control's Target: Model Exchange when the FMU has it and
+    method.jacobian allows, else its Co-Simulation interface (finite differences of whole
+    simulations)."""
+    system = build_system(load_scenario(scenario), cosimulation=False)
+    if spec.instance not in system.instances:
+        names = list(system.instances)
+        hint = close_matches(spec.instance, names)
+        raise UserError(f"instance {spec.instance!r} is not in {scenario.name}",
+                        src.where(("instance",)), (hint + " " if hint else "")
+                        + "instances: " + ", ".join(names))
+    md = system.instances[spec.instance].model.description
+    wanted = spec.method.jacobian
+    if md.modelExchange is not None and wanted != "finite-differences":
+        tgt = target(system.scenario, spec.instance)
+        if tgt.iface.kind == MODEL_EXCHANGE:
+            return tgt
+    if wanted == "sensitivities":
+        raise UserError(f"{spec.instance} ({system.instances[spec.instance].model.path.name}) "
+                        "has no Model Exchange interface: sensitivities need one",
+                        src.where(("method", "jacobian")),
+                        "write jacobian: finite-differences (whole simulations)")
+    if md.coSimulation is None:
+        raise UserError(f"{spec.instance}: finite differences of whole simulations need the "
+                        "FMU's Co-Simulation interface, which it does not have",
+                        src.where(("method", "jacobian")), "write jacobian: sensitivities")
+    return _cosim_target(build_system(load_scenario(scenario)), spec.instance)
+
+
 def build_problem(spec: EstimationFile, src: Source) -> Problem:
     """Check the estimation file against its scenario, FMU and data; UserError when wrong."""
     scenario = (src.base_dir / spec.scenario).resolve()
     if not scenario.is_file():
         raise UserError(f"scenario {spec.scenario} not found", src.where(("scenario",)),
                         "the path is relative to the estimation file")
-    tgt = target(scenario, spec.instance)
-    if tgt.iface.kind != MODEL_EXCHANGE:
-        raise UserError(f"{spec.instance} ({tgt.fmu_name}) has no Model Exchange interface: "
-                        "estimation needs one (its state derivatives and sensitivities are "
-                        "integrated by orchestrate); Co-Simulation-only FMUs are not supported "
-                        "yet", src.where(("instance",)),
-                        "export the FMU with Model Exchange")
+    tgt = _target(scenario, spec, src)
     variables, free = _parameters(spec, src, tgt)
     experiments = [_experiment(i, e, spec, src, tgt, free)
                    for i, e in enumerate(spec.experiments)]

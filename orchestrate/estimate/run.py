@@ -3,11 +3,14 @@ FMU and the data, fit, analyse, write."""
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from orchestrate.control.evaluator import EvaluationError
+from orchestrate.control.evaluator import MODEL_EXCHANGE, EvaluationError
 from orchestrate.errors import UserError
 from orchestrate.estimate.fit import FitResult, fit
 from orchestrate.estimate.output import Outcome, residual_table, write_outputs, write_report
@@ -21,8 +24,12 @@ def default_out(file: Path) -> Path:
     return Path("results") / file.stem
 
 
-def estimate_problem(problem: Problem) -> FitResult:
+def estimate_problem(problem: Problem, client: Any | None = None) -> FitResult:
+    """Fit: sensitivities for a Model Exchange instance, else finite differences of whole
+    Co-Simulation runs (on the dask client's workers when given)."""
     tgt = problem.target
+    if tgt.iface.kind != MODEL_EXCHANGE:
+        return _estimate_cosim(problem, client)
     time0 = min(float(e.times[0]) for e in problem.experiments)
     try:
         bank = Bank(tgt.definition.model, tgt.iface, tgt.values, problem.parameters, time0,
@@ -32,6 +39,22 @@ def estimate_problem(problem: Problem) -> FitResult:
                         tgt.where) from None
     with bank:
         return fit(problem, bank)
+
+
+def _estimate_cosim(problem: Problem, client: Any | None) -> FitResult:
+    from orchestrate.estimate import cosim
+
+    runner = cosim.Runner(client)
+    folder = Path(tempfile.mkdtemp(prefix="orchestrate-estimate-"))
+    try:
+        def objectives(p: Problem) -> cosim.CosimObjective:
+            return cosim.CosimObjective(p, runner, folder)
+        return fit(problem, None, objectives=objectives, method="finite-differences")
+    finally:
+        if client is not None:
+            client.run(cosim.release)
+        cosim.release()
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def outcome_of(result: FitResult) -> Outcome:
@@ -53,10 +76,16 @@ def outcome_of(result: FitResult) -> Outcome:
 
 
 def run_estimation(file: Path, out: Path | None = None, plots: bool = True,
-                   report: bool = False) -> tuple[Outcome, list[Path]]:
+                   report: bool = False, workers: int | None = None,
+                   scheduler: str | None = None) -> tuple[Outcome, list[Path]]:
     spec, src = load_estimation(file)
     problem = build_problem(spec, src)
-    outcome = outcome_of(estimate_problem(problem))
+    if problem.target.iface.kind != MODEL_EXCHANGE and (workers or scheduler):
+        from orchestrate.sweep.execute import dask_client
+        with dask_client(workers, scheduler) as client:
+            outcome = outcome_of(estimate_problem(problem, client))
+    else:
+        outcome = outcome_of(estimate_problem(problem))
     folder = out if out is not None else default_out(file)
     files = write_outputs(outcome, folder)
     images: list[tuple[str, bytes]] = []

@@ -57,6 +57,9 @@ class Method(Strict):
     horizon: Literal["growing", "full"] = Field(
         "growing", description="growing: fit the first 2.5 s, 5 s, ... of the data before "
                                "all of it (each from the last); full: all at once")
+    jacobian: Literal["auto", "sensitivities", "finite-differences"] = Field(
+        "auto", description="auto: sensitivities for a Model Exchange FMU, else finite "
+                            "differences of whole Co-Simulation runs")
     multistart: int = Field(0, ge=0, le=1000, description="further starts spread over the "
                                                          "bounds (Latin hypercube), 0: none")
     seed: int = Field(0, ge=0, description="seed of the multistart's Latin hypercube")

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from helirig.reference.synthetic import measured
 from orchestrate.estimate.fit import fit
@@ -160,3 +161,58 @@ def test_multistart_finds_the_global_fit_past_a_local_minimum(fmus: dict[str, Pa
     assert len(costs) == 5 and outcomes[4].fit.best.cost == min(costs)
     assert max(costs) > 100 * min(costs)                       # some starts found the other
     assert outcomes[0].fit.best.cost > 100 * outcomes[4].fit.best.cost
+
+
+def _cosim_only(fmu: Path, out: Path) -> Path:
+    """The Helicopter with its Model Exchange interface taken out of modelDescription.xml: a
+    Co-Simulation-only FMU."""
+    import re
+    import zipfile
+
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode("utf-8")
+                text, n = re.subn(r"<ModelExchange\b(?:[^>]*/>|.*?</ModelExchange>)\s*", "",
+                                  text, flags=re.DOTALL)
+                assert n == 1
+                data = text.encode("utf-8")
+            dst.writestr(item, data)
+    return out
+
+
+def test_a_cosimulation_only_fmu_is_fitted_by_finite_differences(fmus: dict[str, Path],
+                                                                 tmp_path: Path) -> None:
+    names = ["C1", "T1"]
+    truth = _truth(names)
+    c = trajectory(tuple(truth.items()), 81, 3.0, 0.03)
+    cs_only = _cosim_only(fmus["Helicopter"], tmp_path / "HeliCS.fmu")
+    file = write_case(tmp_path, {"Helicopter": cs_only}, _bounds(names),
+                      [(experiment("cs", "cs.csv"), c, 9)])
+    problem = problem_of(file)
+    assert problem.target.iface.kind == "CoSimulation"
+    outcome = outcome_of(estimate_problem(problem))
+    assert outcome.converged and outcome.fit.method == "finite-differences"
+    assert outcome.stats is not None
+    for e in outcome.stats.estimates:
+        expected = truth.get(e.name, 0.03)
+        assert e.ci95[0] < expected < e.ci95[1], e.name
+
+
+@pytest.mark.slow
+def test_the_finite_differences_run_on_dask_workers_alike(fmus: dict[str, Path],
+                                                          tmp_path: Path) -> None:
+    from orchestrate.sweep.execute import dask_client
+
+    names = ["C1", "T1"]
+    c = trajectory(tuple(_truth(names).items()), 81, 3.0, 0.03)
+    cs_only = _cosim_only(fmus["Helicopter"], tmp_path / "HeliCS.fmu")
+    file = write_case(tmp_path, {"Helicopter": cs_only}, _bounds(names),
+                      [(experiment("cs", "cs.csv"), c, 9)])
+    problem = problem_of(file)
+    here = estimate_problem(problem)
+    with dask_client(2, None) as client:
+        there = estimate_problem(problem, client)
+    assert there.simulations == here.simulations
+    assert np.array_equal(there.theta, here.theta)
