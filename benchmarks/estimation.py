@@ -1,10 +1,15 @@
 """(i) parameter estimation: the same fit by forward sensitivities (orchestrate estimate) and
-by finite differences of whole simulations (scipy ``least_squares(jac='2-point')``, the way
-tools that wrap a simulator do it: every Jacobian costs one simulation per free quantity
-more). Both use the same compiled simulator, tolerance, bounds, scaling and stopping rule,
-so the ratio is the price of the Jacobian alone. Data: the reference model
-(helirig.reference, not the FMU) with the angle sensors' noise; parameters 12-18 % off the
-printed values, which are the start.
+by finite differences of whole simulations, the way tools that wrap a simulator do it (every
+Jacobian costs one more simulation per free quantity):
+  (i)  whole Co-Simulation runs through orchestrate's master (compiled step loop, the FMU's
+       embedded DOPRI5 at the same tolerance; ``method.jacobian: finite-differences``);
+  (i') scipy ``least_squares(jac='2-point')`` on the compiled kernel's plain simulations (the
+       sensitivities' own integrator without the sensitivities: the cheapest simulation
+       there is).
+All use the same growing horizon, tolerance, bounds, scaling and stopping rule, so the
+ratios are the price of the Jacobian alone. Data: the reference model (helirig.reference,
+not the FMU) with the angle sensors' noise; parameters 12-18 % off the printed values, which
+are the start.
 
 (j) the size the issue names: five parameters and one free initial state per experiment,
 three experiments of 20 s of 10 ms data, fitted by ``orchestrate estimate``'s code path.
@@ -72,6 +77,21 @@ def _fd_fit(problem: Any) -> tuple[np.ndarray, int, float]:
     return result.theta, result.simulations, time.perf_counter() - began
 
 
+def _master_fit(problem: Any) -> tuple[np.ndarray, int, float]:
+    """The same fit by forward differences of whole Co-Simulation runs (the master)."""
+    import dataclasses
+
+    from orchestrate.estimate.problem import cosim_target
+    from orchestrate.estimate.run import estimate_problem
+    from orchestrate.run.system import build_system
+
+    tgt = problem.target
+    cs = cosim_target(build_system(tgt.system.scenario), problem.spec.instance)
+    began = time.perf_counter()
+    result = estimate_problem(dataclasses.replace(problem, target=cs))
+    return result.theta, result.simulations, time.perf_counter() - began
+
+
 def bench_estimation(fmus: dict[str, Path], short: bool) -> list[Row]:
     from orchestrate.estimate.run import estimate_problem
 
@@ -82,18 +102,29 @@ def bench_estimation(fmus: dict[str, Path], short: bool) -> list[Row]:
         began = time.perf_counter()
         result = estimate_problem(problem)
         sens_seconds = time.perf_counter() - began
+        master_theta, master_sims, master_seconds = _master_fit(problem)
         fd_theta, fd_sims, fd_seconds = _fd_fit(problem)
-    gap = float(np.max(np.abs(fd_theta - result.theta) / np.maximum(np.abs(result.theta),
-                                                                      1e-12)))
+
+    def gap(theta: np.ndarray) -> float:
+        """Largest difference of the scaled quantities (value / |start|, initial states
+        in their units), relative to max(1, |q|)."""
+        return float(np.max(np.abs(theta - result.theta) / np.maximum(np.abs(result.theta),
+                                                                       1.0)))
     size = (f"{len(names)} parameters + {count} free initial states, {count} x {duration:g} s "
             "of 10 ms data")
-    ratio = fd_seconds / sens_seconds
+    ratio, ratio_kernel = master_seconds / sens_seconds, fd_seconds / sens_seconds
     return [
-        Row(f"(i) estimation, {size}: finite differences of simulations / sensitivities "
-            "(wall time)", seconds(sens_seconds), seconds(fd_seconds), f"{ratio:.2f}x",
-            ">= 3x", f"simulations: sensitivities {result.simulations}, finite differences "
-                     f"{fd_sims}; optima differ by {gap:.1e} (relative, largest)",
+        Row(f"(i) estimation, {size}: finite differences of whole Co-Simulation runs "
+            "(orchestrate's master) / sensitivities (wall time)", seconds(sens_seconds),
+            seconds(master_seconds), f"{ratio:.2f}x", ">= 3x",
+            f"simulations: sensitivities {result.simulations}, finite differences "
+            f"{master_sims}; optima differ by {gap(master_theta):.1e} (scaled, largest)",
             value=ratio),
+        Row("(i') the same: scipy least_squares(jac='2-point') on the kernel's plain "
+            "simulations / sensitivities (wall time)", seconds(sens_seconds),
+            seconds(fd_seconds), f"{ratio_kernel:.2f}x", ">= 3x",
+            f"simulations: finite differences {fd_sims}; optima differ by "
+            f"{gap(fd_theta):.1e}", value=ratio_kernel),
         Row(f"(j) orchestrate estimate, {size}", seconds(sens_seconds), "15 s",
             f"{sens_seconds / 15.0:.2f}x", "<= 1x",
             f"{result.simulations} simulations, {result.best.iterations} iterations",

@@ -183,7 +183,7 @@ def _experiment(i: int, e: ExperimentSpec, spec: EstimationFile, src: Source, tg
                           x0, indices, e.name in spec.validation)
 
 
-def _cosim_target(system: System, instance: str) -> Target:
+def cosim_target(system: System, instance: str) -> Target:
     """The instance of a Co-Simulation-only FMU: its "states" are the Real variables with a
     start value to set (initial exact or approx), its inputs and outputs the Real ones."""
     definition = system.instances[instance]
@@ -231,7 +231,7 @@ def _target(scenario: Path, spec: EstimationFile, src: Source) -> Target:
         raise UserError(f"{spec.instance}: finite differences of whole simulations need the "
                         "FMU's Co-Simulation interface, which it does not have",
                         src.where(("method", "jacobian")), "write jacobian: sensitivities")
-    return _cosim_target(build_system(load_scenario(scenario)), spec.instance)
+    return cosim_target(build_system(load_scenario(scenario)), spec.instance)
 
 
 def build_problem(spec: EstimationFile, src: Source) -> Problem:
