@@ -206,9 +206,9 @@ def cosim_target(system: System, instance: str) -> Target:
 
 
 def _target(scenario: Path, spec: EstimationFile, src: Source) -> Target:
-    """The instance through control's Target: Model Exchange when the FMU has it and
-    method.jacobian allows, else its Co-Simulation interface (finite differences of whole
-    simulations)."""
+    """The instance through control's Target: Model Exchange when the FMU has it with
+    directional derivatives and method.jacobian allows, else its Co-Simulation interface
+    (finite differences of whole simulations)."""
     system = build_system(load_scenario(scenario), cosimulation=False)
     if spec.instance not in system.instances:
         names = list(system.instances)
@@ -220,8 +220,13 @@ def _target(scenario: Path, spec: EstimationFile, src: Source) -> Target:
     wanted = spec.method.jacobian
     if md.modelExchange is not None and wanted != "finite-differences":
         tgt = target(system.scenario, spec.instance)
-        if tgt.iface.kind == MODEL_EXCHANGE:
+        if tgt.iface.kind == MODEL_EXCHANGE and tgt.iface.analytic:
             return tgt
+        if wanted == "sensitivities":
+            raise UserError(f"{spec.instance} ({tgt.fmu_name}) provides no directional "
+                            "derivatives: the sensitivities take df/dx from them",
+                            src.where(("method", "jacobian")),
+                            "write jacobian: finite-differences (whole simulations)")
     if wanted == "sensitivities":
         raise UserError(f"{spec.instance} ({system.instances[spec.instance].model.path.name}) "
                         "has no Model Exchange interface: sensitivities need one",

@@ -216,3 +216,41 @@ def test_the_finite_differences_run_on_dask_workers_alike(fmus: dict[str, Path],
         there = estimate_problem(problem, client)
     assert there.simulations == here.simulations
     assert np.array_equal(there.theta, here.theta)
+
+
+@pytest.mark.parametrize("jacobian", ["sensitivities", "finite-differences"])
+def test_a_parameter_of_another_fmu_is_fitted_the_same_way(test_fmus: dict[str, Path],
+                                                           tmp_path: Path,
+                                                           jacobian: str) -> None:
+    """The project's test FMU Lag (x' = (K u - x) / tau), its data from the exact solution
+    for an input held between samples (not from the FMU), noise 0.01."""
+    import yaml
+
+    from orchestrate.estimate.data import write_table
+
+    K, tau, x0, h = 2.6, 0.37, 0.3, 0.01
+    rng = np.random.default_rng(5)
+    t = np.round(np.arange(0.0, 4.0 + h / 2, h), 10)
+    u = np.repeat(rng.uniform(-1.0, 1.0, t.size // 25 + 1), 25)[:t.size]
+    x = np.empty(t.size)
+    x[0] = x0
+    for k in range(t.size - 1):
+        x[k + 1] = K * u[k] + (x[k] - K * u[k]) * np.exp(-h / tau)
+    write_table(tmp_path / "lag.csv", {"time": t, "u": u, "x": x + rng.normal(0, 0.01, t.size)})
+    (tmp_path / "lag.yaml").write_text(yaml.safe_dump({
+        "fmus": {"lag": {"path": str(test_fmus["Lag"])}},
+        "experiment": {"start": 0.0, "stop": 1.0, "step": 0.01}}))
+    (tmp_path / "fit.yaml").write_text(yaml.safe_dump({
+        "scenario": "lag.yaml", "instance": "lag",
+        "parameters": {"K": {"start": 1.5, "min": 0.5, "max": 5.0},
+                       "tau": {"start": 0.8, "min": 0.05, "max": 3.0}},
+        "experiments": [{"name": "steps", "data": "lag.csv", "inputs": {"lag.u": "u"},
+                         "outputs": {"lag.x": "x"}, "sigma": {"lag.x": 0.01},
+                         "start": {"x": x0}}],
+        "method": {"jacobian": jacobian}}, sort_keys=False))
+    outcome = outcome_of(estimate_problem(problem_of(tmp_path / "fit.yaml")))
+    assert outcome.converged and outcome.fit.method == jacobian
+    assert outcome.stats is not None
+    for e, truth in zip(outcome.stats.estimates, (K, tau), strict=True):
+        assert e.ci95[0] < truth < e.ci95[1], e.name
+        assert abs(e.value / truth - 1) < 0.02, e.name
