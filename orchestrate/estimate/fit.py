@@ -191,7 +191,7 @@ HORIZON = 2.5     # seconds: the first window of the growing horizon
 def windows(problem: Problem) -> list[float]:
     """The growing horizon's windows (seconds from each experiment's start); the last is
     all the data (inf)."""
-    if problem.spec.method.horizon != "growing":
+    if problem.spec.method.horizon != "growing" or problem.spec.method.shooting == "multiple":
         return [math.inf]
     longest = max(float(e.times[-1] - e.times[0]) for e in problem.fitted)
     out, w = [], HORIZON

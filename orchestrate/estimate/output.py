@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.estimate.fit import FitResult
-from orchestrate.estimate.problem import ExperimentData
+from orchestrate.estimate.problem import ExperimentData, Free
 from orchestrate.estimate.statistics import Estimate, Statistics
 
 FloatArray = NDArray[np.float64]
@@ -33,6 +33,11 @@ class Outcome:
     @property
     def converged(self) -> bool:
         return self.status == "converged"
+
+    @property
+    def free(self) -> list[Free]:
+        """The reported quantities (multiple shooting's segment states are not)."""
+        return [f for f in self.fit.problem.free if f.segment == 0]
 
 
 def residual_table(e: ExperimentData, simulated: FloatArray) -> dict[str, dict[str, float]]:
@@ -59,7 +64,7 @@ def to_json(outcome: Outcome) -> dict[str, Any]:
     parameters: dict[str, Any] = {}
     initial: dict[str, dict[str, Any]] = {}
     if stats is not None:
-        for free, est in zip(problem.free, stats.estimates, strict=True):
+        for free, est in zip(outcome.free, stats.estimates, strict=True):
             if free.experiment is None:
                 parameters[free.name] = _estimate_json(est)
             else:
@@ -72,7 +77,7 @@ def to_json(outcome: Outcome) -> dict[str, Any]:
         "instance": problem.spec.instance,
         "parameters": parameters,
         "initial_states": initial,
-        "correlation": {"names": [f.name for f in problem.free],
+        "correlation": {"names": [f.name for f in outcome.free],
                         "matrix": [[_number(c) for c in row] for row in corr]},
         "identifiability": {
             "condition_number": _number(stats.condition_number) if stats else None,
@@ -86,7 +91,9 @@ def to_json(outcome: Outcome) -> dict[str, Any]:
         "simulations": fit.simulations,
         "jacobian": fit.method,
         "tolerance": problem.spec.method.tolerance,
-        "starts": [{"start": (s.start * np.array([f.scale for f in problem.free])).tolist(),
+        "shooting": problem.spec.method.shooting,
+        "starts": [{"start": (s.start[:len(outcome.free)]
+                              * np.array([f.scale for f in outcome.free])).tolist(),
                     "cost": _number(s.cost), "converged": s.converged, "message": s.message}
                    for s in fit.starts],
         "seconds": fit.seconds,
@@ -100,7 +107,7 @@ def parameters_yaml(outcome: Outcome) -> str:
              f"fmus.{problem.spec.instance}.parameters_from: parameters.yaml reads this",
              "parameters:"]
     assert outcome.stats is not None
-    for free, est in zip(problem.free, outcome.stats.estimates, strict=True):
+    for free, est in zip(outcome.free, outcome.stats.estimates, strict=True):
         if free.experiment is None:
             lines.append(f"  {free.name}: {est.value!r}")
     return "\n".join(lines) + "\n"

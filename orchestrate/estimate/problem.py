@@ -42,6 +42,8 @@ class Free:
     scale: float               # the fit works with value / scale
     experiment: str | None = None
     state: int | None = None   # index of the state for an initial state
+    segment: int = 0           # multiple shooting: a segment's initial state (> 0); these are
+                               # fitted but not reported
 
 
 @dataclass
@@ -56,6 +58,9 @@ class ExperimentData:
     x0: FloatArray             # known initial state (free entries at their starts)
     free: list[int] = field(default_factory=list)   # indices into Problem.free
     validation: bool = False
+    segments: list[int] = field(default_factory=list)   # multiple shooting: the index into
+    cuts: list[int] = field(default_factory=list)       # Problem.free of each segment's first
+                                                        # state; the segments' first samples
 
 
 @dataclass

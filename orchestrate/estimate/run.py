@@ -3,6 +3,7 @@ FMU and the data, fit, analyse, write."""
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import tempfile
 from pathlib import Path
@@ -38,6 +39,9 @@ def estimate_problem(problem: Problem, client: Any | None = None) -> FitResult:
         raise UserError(f"{problem.spec.instance}: cannot instantiate the FMU: {exc}",
                         tgt.where) from None
     with bank:
+        if problem.spec.method.shooting == "multiple":
+            from orchestrate.estimate.shooting import fit_multiple
+            return fit_multiple(problem, bank)
         return fit(problem, bank)
 
 
@@ -67,6 +71,15 @@ def outcome_of(result: FitResult) -> Outcome:
                     np.array([f.start for f in problem.free]),
                     np.array([f.lower for f in problem.free]),
                     np.array([f.upper for f in problem.free]), result.evaluation.jacobian)
+    keep = [i for i, f in enumerate(problem.free) if f.segment == 0]
+    if len(keep) < len(problem.free):      # multiple shooting: report the marginals
+        hidden = {f.name for f in problem.free if f.segment}
+        stats = dataclasses.replace(
+            stats, estimates=[stats.estimates[i] for i in keep],
+            correlation=stats.correlation[np.ix_(keep, keep)],
+            flat_directions=[{k: v for k, v in d.items() if k not in hidden}
+                             for d in stats.flat_directions],
+            warnings=[w for w in stats.warnings if ".segment" not in w])
     residuals = {e.name: residual_table(e, result.evaluation.simulated[e.name])
                  for e in problem.fitted}
     validation = {e.name: residual_table(e, result.predictions[e.name])

@@ -51,9 +51,12 @@ class ExperimentSpec(Strict):
 
 
 class Method(Strict):
-    shooting: Literal["single"] = Field(
-        "single", description="single: one simulation per experiment (multiple shooting is "
-                              "not implemented yet)")
+    shooting: Literal["single", "multiple"] = Field(
+        "single", description="single: one simulation per experiment; multiple: segments of "
+                              "`segment` seconds with free initial states and continuity "
+                              "residuals")
+    segment: float | None = Field(None, gt=0, description="multiple shooting: the segments' "
+                                                          "length in seconds (a number > 0)")
     horizon: Literal["growing", "full"] = Field(
         "growing", description="growing: fit the first 2.5 s, 5 s, ... of the data before "
                                "all of it (each from the last); full: all at once")
@@ -150,6 +153,13 @@ def _check(spec: EstimationFile, src: Source) -> None:
         if e.window is not None and not e.window[0] < e.window[1]:
             raise UserError(f"window {e.window} is empty",
                             src.where(("experiments", i, "window")), "write [t0, t1], t0 < t1")
+    m = spec.method
+    if m.shooting == "multiple" and m.segment is None:
+        raise UserError("multiple shooting needs the segments' length",
+                        src.where(("method", "shooting")), "add segment: <seconds> to method")
+    if m.shooting == "single" and m.segment is not None:
+        raise UserError("segment is for multiple shooting", src.where(("method", "segment")),
+                        "add shooting: multiple, or remove segment")
     for i, name in enumerate(spec.validation):
         if name not in names:
             raise UserError(f"validation names {name!r}, which is no experiment",

@@ -254,3 +254,28 @@ def test_a_parameter_of_another_fmu_is_fitted_the_same_way(test_fmus: dict[str, 
     for e, truth in zip(outcome.stats.estimates, (K, tau), strict=True):
         assert e.ci95[0] < truth < e.ci95[1], e.name
         assert abs(e.value / truth - 1) < 0.02, e.name
+
+
+def test_multiple_shooting_reaches_single_shootings_optimum(fmus: dict[str, Path],
+                                                            tmp_path: Path) -> None:
+    """10 s of data in four segments of 2.5 s: free segment states joined by continuity
+    residuals give the parameters, the free initial state and the intervals of the single
+    shooting fit (the segment states are not reported)."""
+    names = ["C1", "T1", "C2"]
+    c = trajectory(tuple(_truth(names).items()), 11, 10.0, 0.05)
+    results = {}
+    for shooting, method in (("single", {}), ("multiple", {"shooting": "multiple",
+                                                           "segment": 2.5})):
+        folder = tmp_path / shooting
+        folder.mkdir()
+        file = write_case(folder, fmus, _bounds(names),
+                          [(experiment("rich", "rich.csv"), c, 5)], method=method)
+        results[shooting] = outcome_of(estimate_problem(problem_of(file)))
+    single, multiple = results["single"], results["multiple"]
+    assert multiple.converged and single.stats is not None and multiple.stats is not None
+    assert [e.name for e in multiple.stats.estimates] == [e.name for e in single.stats.estimates]
+    assert multiple.fit.simulations > 4 * len(multiple.fit.starts)   # segments were simulated
+    for a, b in zip(single.stats.estimates, multiple.stats.estimates, strict=True):
+        assert abs(b.value - a.value) < 1e-3 * a.std, a.name
+        assert abs(b.std / a.std - 1) < 0.01, a.name
+    assert abs(multiple.fit.best.cost / single.fit.best.cost - 1) < 1e-6
