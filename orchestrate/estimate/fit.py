@@ -60,6 +60,7 @@ class FitResult:
     simulations: int
     seconds: float
     method: str = "sensitivities"
+    workers: int = 1                      # processes the whole simulations ran on
     predictions: dict[str, FloatArray] = field(default_factory=dict)   # validation experiments
 
 

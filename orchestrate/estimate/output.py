@@ -90,6 +90,7 @@ def to_json(outcome: Outcome) -> dict[str, Any]:
         "iterations": fit.best.iterations,
         "simulations": fit.simulations,
         "jacobian": fit.method,
+        "workers": fit.workers,
         "tolerance": problem.spec.method.tolerance,
         "shooting": problem.spec.method.shooting,
         "starts": [{"start": (s.start[:len(outcome.free)]
@@ -122,7 +123,10 @@ def summary(outcome: Outcome) -> str:
     problem = fit.problem
     lines = [f"estimate: {problem.spec.description or problem.spec.instance} — {outcome.status}",
              f"  {fit.simulations} simulations, {fit.best.iterations} iterations, cost "
-             f"{_g(fit.best.cost)}, Jacobian by {fit.method}, {fit.seconds:.2f} s"]
+             f"{_g(fit.best.cost)}, Jacobian by {fit.method}"
+             + (" of whole simulations" if fit.method == "finite-differences" else "")
+             + (f" on {fit.workers} dask workers" if fit.workers > 1 else "")
+             + f", {fit.seconds:.2f} s"]
     if len(fit.starts) > 1:
         costs = ", ".join(_g(s.cost, 4) if s.theta is not None else "failed"
                           for s in fit.starts)

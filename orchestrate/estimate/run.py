@@ -53,7 +53,11 @@ def _estimate_cosim(problem: Problem, client: Any | None) -> FitResult:
     try:
         def objectives(p: Problem) -> cosim.CosimObjective:
             return cosim.CosimObjective(p, runner, folder)
-        return fit(problem, None, objectives=objectives, method="finite-differences")
+        result = fit(problem, None, objectives=objectives, method="finite-differences")
+        if client is not None:
+            from orchestrate.sweep.execute import n_workers_of
+            result.workers = n_workers_of(client)
+        return result
     finally:
         if client is not None:
             client.run(cosim.release)

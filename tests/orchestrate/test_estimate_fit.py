@@ -11,7 +11,8 @@ import pytest
 
 from helirig.reference.synthetic import measured
 from orchestrate.estimate.fit import fit
-from orchestrate.estimate.run import estimate_problem, outcome_of
+from orchestrate.estimate.output import summary
+from orchestrate.estimate.run import estimate_problem, outcome_of, run_estimation
 from orchestrate.estimate.sensitivities import Bank
 from tests.orchestrate.estimate_support import experiment, problem_of, trajectory, write_case
 
@@ -216,6 +217,7 @@ def test_the_finite_differences_run_on_dask_workers_alike(fmus: dict[str, Path],
         there = estimate_problem(problem, client)
     assert there.simulations == here.simulations
     assert np.array_equal(there.theta, here.theta)
+    assert there.workers == 2 and "on 2 dask workers" in summary(outcome_of(there))
 
 
 @pytest.mark.parametrize("jacobian", ["sensitivities", "finite-differences"])
@@ -248,8 +250,11 @@ def test_a_parameter_of_another_fmu_is_fitted_the_same_way(test_fmus: dict[str, 
                          "outputs": {"lag.x": "x"}, "sigma": {"lag.x": 0.01},
                          "start": {"x": x0}}],
         "method": {"jacobian": jacobian}}, sort_keys=False))
-    outcome = outcome_of(estimate_problem(problem_of(tmp_path / "fit.yaml")))
+    outcome, files = run_estimation(tmp_path / "fit.yaml", tmp_path / "out", report=True)
     assert outcome.converged and outcome.fit.method == jacobian
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert tmp_path / "out" / "report.html" in files and "fit_steps.png" in {f.name for f in files}
+    assert "tau" in page and "data:image/png;base64," in page
     assert outcome.stats is not None
     for e, truth in zip(outcome.stats.estimates, (K, tau), strict=True):
         assert e.ci95[0] < truth < e.ci95[1], e.name
