@@ -327,8 +327,8 @@ class Evaluator:
         try:
             self._initialise(x, u)
         except EvaluationError:
-            self._initialised = False   # the next restart starts from fmi2Reset again
-            raise
+            self._initialised = True    # the instance may be in its error state: the next
+            raise                       # (re)start begins with fmi2Reset
 
     def native(self) -> tuple[int, dict[str, int]]:
         """The instance's C handle and the addresses of its C functions (Model Exchange, after

@@ -284,3 +284,29 @@ def test_multiple_shooting_reaches_single_shootings_optimum(fmus: dict[str, Path
         assert abs(b.value - a.value) < 1e-3 * a.std, a.name
         assert abs(b.std / a.std - 1) < 0.01, a.name
     assert abs(multiple.fit.best.cost / single.fit.best.cost - 1) < 1e-6
+
+
+def test_points_the_fmu_rejects_are_data_not_crashes(fmus: dict[str, Path],
+                                                     tmp_path: Path) -> None:
+    """h = 0 (with J_A = 0) makes the azimuth inertia vanish: the FMU refuses to initialise.
+    At such a trial point the residuals are not finite (the trust region rejects it); a start
+    there is reported and skipped, and the other starts still fit."""
+    from orchestrate.estimate.fit import Objective
+
+    c = trajectory((("h", 0.0330),), 91, 3.0)
+    params = {"h": {"start": 0.0, "min": 0.0, "max": 0.06}}
+    file = write_case(tmp_path, fmus, params, [(experiment("z", "z.csv", free=()), c, 2)],
+                      method={"multistart": 2, "seed": 3})
+    problem = problem_of(file)
+    tgt = problem.target
+    with Bank(tgt.definition.model, tgt.iface, tgt.values, problem.parameters, 0.0,
+              "heli") as bank:
+        objective = Objective(problem, bank, 1e-10)
+        scale = problem.free[0].scale
+        assert np.all(np.isnan(objective.residuals(np.array([0.0]))))
+        assert np.all(np.isfinite(objective.residuals(np.array([0.03 / scale]))))
+    outcome = outcome_of(estimate_problem(problem))
+    first = outcome.fit.starts[0]
+    assert first.theta is None and "cannot be simulated" in first.message
+    assert outcome.converged and outcome.stats is not None
+    assert abs(outcome.stats.estimates[0].value / 0.0330 - 1) < 0.01
