@@ -5,7 +5,7 @@ one per free quantity and experiment it touches, spread over dask workers when a
 
 A :class:`Case` is what a process needs to run one experiment (picklable: the scenario as
 data, the folder holding the FMU and the input table); :func:`run_case` keeps one system and
-its live instances per case in the process (fmi2Reset between runs).
+its live instances per case in the process (reset between runs).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 A :class:`Bank` holds the instances of one parameter vector p: the base instance at p and,
 for each free parameter k, two instances at p ± h_k e_k (h_k = cbrt(eps) · |p_k|, each
-initialised with its parameters before ``fmi2ExitInitializationMode``: the Helicopter's
+initialised with its parameters before the end of its initialisation: the Helicopter's
 parameters are ``fixed``, so they are never set after initialisation). The integration
 (:mod:`orchestrate.estimate.kernel`) takes ∂f/∂x·S from the base instance's directional
 derivatives and ∂f/∂p_k from the central difference of the two perturbed instances'
