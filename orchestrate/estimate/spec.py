@@ -14,12 +14,10 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from orchestrate.errors import Location, UserError
+from orchestrate.errors import UserError
 from orchestrate.scenario.schema_errors import FileSchema, Loc, Strict
 from orchestrate.scenario.schema_errors import description as field_description
 from orchestrate.scenario.source import Source, parse_yaml, read_input_file
-
-SIGNAL = r"^[A-Za-z_][A-Za-z0-9_]*\.\S+$"
 
 
 class ParameterSpec(Strict):
@@ -175,9 +173,5 @@ def load_estimation(file: Path) -> tuple[EstimationFile, Source]:
     spec = SCHEMA.validate(data, src)
     _check(spec, src)
     return spec, src
-
-
-def where(src: Source, *path: str | int, key: bool = False) -> Location:
-    return src.where(path, key=key)
 
 
