@@ -1,6 +1,11 @@
 """Reading a user's input files: the text of a file (a missing or unreadable file is a
 UserError) and YAML parsed into plain values while remembering where every node is, so that
-each message can say ``scenario.yaml:12:5`` (scenario and sweep files alike).
+each message can say ``scenario.yaml:12:5`` (scenario, sweep and estimation files alike).
+
+Input files are data from anyone (docs/security.md): a file is at most MAX_BYTES, its
+nesting at most MAX_DEPTH levels, and the values it expands to, aliases included, at most
+MAX_NODES; beyond that the file is refused with the place (an alias bomb of a few hundred
+bytes stops at the alias that passes the bound, before anything is expanded).
 """
 
 from __future__ import annotations
@@ -17,6 +22,11 @@ import yaml
 from orchestrate.errors import Location, UserError
 
 Position = tuple[int, int]
+
+MAX_BYTES = 512 * 1024        # an input file's size (scenarios are a few kB)
+MAX_DEPTH = 50                # nested mappings and lists (scenarios nest 6 deep)
+MAX_NODES = 200_000           # values after expanding aliases (keys and values counted)
+LIMITS_DOC = "see 'Limits' in docs/scenario.md"
 NodePath = tuple[str | int, ...]
 
 
@@ -57,6 +67,12 @@ class Source:
 def read_input_file(file: Path, what: str) -> str:
     """The text of a user's input file; a missing or unreadable file is a UserError."""
     try:
+        size = file.stat().st_size
+        if size > MAX_BYTES:
+            raise UserError(f"the {what} file is {size:,} bytes; input files are limited to "
+                            f"{MAX_BYTES:,} bytes", Location(file),
+                            f"keep large data in CSV files the {what} refers to "
+                            f"({LIMITS_DOC})")
         return file.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise UserError(f"{what} file not found", Location(file),
@@ -89,12 +105,66 @@ _Resolver.add_implicit_resolver(
 
 class _Loader(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser,
               yaml.composer.Composer, _Resolver):
-    def __init__(self, stream: str):
+    """PyYAML's loader up to the node graph, bounded: every node's expanded size (nodes,
+    aliases expanded) and height are known when it is composed, so an alias that would
+    make the document expand beyond MAX_NODES or nest beyond MAX_DEPTH is refused where it
+    stands, and so is nesting beyond MAX_DEPTH, before the composer recurses into it."""
+
+    def __init__(self, stream: str, file: Path | None):
         yaml.reader.Reader.__init__(self, stream)
         yaml.scanner.Scanner.__init__(self)
         yaml.parser.Parser.__init__(self)
         yaml.composer.Composer.__init__(self)
         _Resolver.__init__(self)
+        self.file = file
+        self.depth = 0                           # collections open around the next node
+        self.nodes = 0                           # nodes of the expanded document so far
+        self.sizes: dict[int, tuple[int, int]] = {}   # id(node) -> (expanded size, height)
+
+    def _where(self) -> Location:
+        mark = self.peek_event().start_mark
+        return Location(self.file, mark.line + 1, mark.column + 1)
+
+    def _count(self, size: int, where: Location) -> None:
+        self.nodes += size
+        if self.nodes > MAX_NODES:
+            raise UserError(f"the YAML expands to more than {MAX_NODES:,} values "
+                            "(aliases expanded)", where,
+                            f"write the values out instead of nesting aliases ({LIMITS_DOC})")
+
+    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
+        if self.check_event(yaml.AliasEvent):
+            where = self._where()
+            node = super().compose_node(parent, index)
+            known = self.sizes.get(id(node))
+            if known is None:
+                raise UserError("a YAML alias refers to the mapping or list it is in", where,
+                                "remove the alias (a value cannot contain itself)")
+            if self.depth + known[1] > MAX_DEPTH:
+                raise UserError(f"the YAML nests deeper than {MAX_DEPTH} levels here (aliases "
+                                "expanded)", where, f"flatten the file ({LIMITS_DOC})")
+            self._count(known[0], where)
+            return node
+        if self.depth >= MAX_DEPTH:
+            raise UserError(f"the YAML nests deeper than {MAX_DEPTH} levels", self._where(),
+                            f"flatten the file ({LIMITS_DOC})")
+        where = self._where()
+        self.depth += 1
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+        children: list[yaml.Node] = (
+            [n for pair in node.value for n in pair] if isinstance(node, yaml.MappingNode)
+            else node.value if isinstance(node, yaml.SequenceNode) else [])
+        size, height = 1, 1
+        for child in children:
+            child_size, child_height = self.sizes[id(child)]
+            size += child_size
+            height = max(height, child_height + 1)
+        self.sizes[id(node)] = (size, height)
+        self._count(1, where)
+        return node
 
 
 def _mark(node: yaml.Node) -> Position:
@@ -154,8 +224,11 @@ def parse_yaml(text: str, file: Path | None) -> tuple[object, Source]:
     """Parse YAML text into plain Python values plus the positions of every node."""
     base = file.parent if file is not None else Path.cwd()
     src = Source(file=file, base_dir=base, name=file.stem if file is not None else "scenario")
+    if len(text) > MAX_BYTES:
+        raise UserError(f"the YAML text is {len(text):,} characters; input files are limited "
+                        f"to {MAX_BYTES:,} bytes", Location(file), LIMITS_DOC)
     try:
-        loader = _Loader(text)
+        loader = _Loader(text, file)
         try:
             node = loader.get_single_node()
         finally:
