@@ -24,6 +24,7 @@ import functools
 import itertools
 import logging
 import shutil
+import tempfile
 import zipfile
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -42,6 +43,7 @@ from fmpy.fmi2 import (
 from fmpy.model_description import ModelDescription
 
 from orchestrate.errors import close_matches
+from orchestrate.fmi import archive, binary
 from orchestrate.fmi.names import (
     BOOLEAN,
     INTEGER,
@@ -148,6 +150,10 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         raise FmuFileError("is not an FMU (not a ZIP archive)",
                            "point path at a .fmu file")
     try:
+        archive.check(path, "FMU")
+    except archive.ArchiveError as exc:
+        raise FmuFileError(exc.message, exc.fix) from None
+    try:
         md = fmpy.read_model_description(str(path), validate=True)
     except KeyError:
         raise FmuFileError("is not an FMU (no modelDescription.xml inside)",
@@ -192,8 +198,19 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
 
 
 def extract(model: FmuModel) -> Path:
-    """Unpack the FMU into a new temporary folder."""
-    return Path(fmpy.extract(str(model.path)))
+    """Unpack what a run needs of the FMU (model description, the binary for this platform,
+    resources) into a new temporary folder, checked (fmi/archive.py), and check its library
+    before fmpy loads it (fmi/binary.py): a UserError naming the FMU otherwise."""
+    folder = Path(tempfile.mkdtemp(prefix="orchestrate-fmu-"))
+    needed = ("modelDescription.xml", f"binaries/{fmpy.platform}/", "resources/")
+    try:
+        archive.extract(model.path, folder, "FMU", lambda name: name.startswith(needed))
+        binary.check_library(model.path, folder, model.model_identifier,
+                             model.description.coSimulation is not None)
+    except BaseException:
+        remove_extracted(folder)
+        raise
+    return folder
 
 
 def remove_extracted(folder: Path) -> None:

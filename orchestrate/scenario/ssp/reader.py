@@ -17,6 +17,7 @@ from urllib.parse import unquote, urlparse
 from lxml import etree
 
 from orchestrate.errors import Location, UserError
+from orchestrate.fmi import archive
 from orchestrate.fmi.fmu_io import FmuFileError, FmuModel, read_model, variable_hint
 from orchestrate.scenario.ssp.annotation import read_annotation, restore_start_values
 from orchestrate.scenario.ssp.format import (
@@ -349,24 +350,18 @@ def read_package(path: str | Path) -> Package:
     if not file.is_file() or not zipfile.is_zipfile(file):
         raise UserError("is not an SSP package (not a ZIP archive)", where,
                         "give a .ssp file, e.g. one written by orchestrate export-ssp")
+    names = [info.filename for info in archive.check(file, "package")]
+    if SSD_NAME not in names:
+        raise UserError(f"is not an SSP package (no {SSD_NAME} inside)", where,
+                        "an SSP package is a ZIP archive with SystemStructure.ssd at "
+                        "its top level; export one with orchestrate export-ssp")
     tmp = tempfile.TemporaryDirectory(prefix="orchestrate-ssp-")
     folder = Path(tmp.name)
     try:
-        with zipfile.ZipFile(file) as archive:
-            names = archive.namelist()
-            if SSD_NAME not in names:
-                raise UserError(f"is not an SSP package (no {SSD_NAME} inside)", where,
-                                "an SSP package is a ZIP archive with SystemStructure.ssd at "
-                                "its top level; export one with orchestrate export-ssp")
-            for name in names:
-                parts = PurePosixPath(name).parts
-                if name.startswith("/") or ".." in parts or (parts and ":" in parts[0]):
-                    raise UserError(f"the package holds a file outside itself: {name!r}",
-                                    where, "rebuild the package")
-            archive.extractall(folder)
-    except zipfile.BadZipFile as exc:
-        raise UserError(f"is a damaged ZIP archive: {exc}", where,
-                        "export the package again") from None
+        archive.extract(file, folder, "package")
+    except BaseException:
+        tmp.cleanup()
+        raise
     try:
         root = etree.fromstring((folder / SSD_NAME).read_bytes(), xml_parser())
     except etree.XMLSyntaxError as exc:
