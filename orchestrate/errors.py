@@ -5,6 +5,10 @@ messages.
   command-line argument). It carries the file, the place in it and the fix; the command line
   prints it as one message and exits with status 2, without a traceback.
 
+* :class:`OutputError`: the run happened, but a result file could not be kept (the disk
+  is full, the folder is not writable or has gone): names the file and the cause; the
+  command line exits with status 1.
+
 The other kind of failure, an FMU that answers a call with Discard, Error or Fatal during a
 run, is :class:`orchestrate.fmi.names.FmuFailure` (it speaks of FMI statuses): the run stops,
 the results recorded so far are kept, the command line exits with status 1.
@@ -59,6 +63,19 @@ class UserError(Exception):
     def __str__(self) -> str:
         head = f"{self.where}: {self.message}" if self.where is not None else self.message
         return head if not self.fix else f"{head}\n  fix: {self.fix}"
+
+
+class OutputError(Exception):
+    """A result file could not be written: the file and the cause (e.g. "No space left on
+    device (ENOSPC)"). No partial file is left under its name (orchestrate.results.atomic)."""
+
+    def __init__(self, path: Path, cause: str):
+        super().__init__(f"{path}: {cause}")
+        self.path = path
+        self.cause = cause
+
+    def __str__(self) -> str:
+        return f"cannot keep the result file {self.path}: {self.cause}"
 
 
 def close_matches(word: str, choices: Sequence[str]) -> str:

@@ -4,7 +4,8 @@
 exit status; the parser is built from them without importing the library, and a command
 imports its library module only when it runs (as fmpy's command line does).
 
-Exit status: 0 success, 1 a run stopped by an FMU (partial results written), 2 a mistake in
+Exit status: 0 success, 1 a run stopped by an FMU (partial results written) or results that
+could not be kept (disk full, folder not writable: the file and the cause), 2 a mistake in
 the input (one message naming the file, the place and the fix; no traceback), 130 interrupted.
 """
 
@@ -15,7 +16,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from orchestrate.errors import UserError
+from orchestrate.errors import OutputError, UserError
 
 # name -> (module in orchestrate.cli, help)
 COMMANDS = {
@@ -50,6 +51,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -12,9 +12,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orchestrate.errors import UserError
+from orchestrate.errors import OutputError, UserError
 from orchestrate.fmi.names import FmuFailure
 from orchestrate.paths import display_path
+from orchestrate.results import atomic
 from orchestrate.results.formats import (
     SUFFIX,
     MissingPyarrow,
@@ -163,11 +164,18 @@ def _meta(system: System, run: RunData, files: list[Path]) -> dict[str, object]:
     return meta
 
 
+class _LogFile(logging.FileHandler):
+    """run.log: kept as far as the disk lets it be written (no traceback when it is full)."""
+
+    def handleError(self, record: logging.LogRecord) -> None:
+        pass
+
+
 class _RunLog:
     """Everything the orchestrator and the FMUs log goes to <out>/run.log during a run."""
 
     def __init__(self, path: Path):
-        self.handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+        self.handler = _LogFile(path, mode="w", encoding="utf-8")
         self.handler.setFormatter(logging.Formatter("%(levelname)-8s %(name)s: %(message)s"))
         self.handler.setLevel(logging.DEBUG)
         self.previous = LOG.level
@@ -177,7 +185,10 @@ class _RunLog:
         LOG.setLevel(logging.DEBUG)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, exc: BaseException | None, tb: object) -> None:
+        if isinstance(exc, OutputError):   # the command line says it too (exit status 1)
+            self.handler.handle(LOG.makeRecord(LOG.name, logging.ERROR, __file__, 0, "%s",
+                                               (exc,), None))
         LOG.removeHandler(self.handler)
         LOG.setLevel(self.previous)
         self.handler.close()
@@ -255,7 +266,7 @@ def run_system(system: System, out_dir: str | Path | None = None, *,
         if error_estimate:
             meta["error_estimate"] = (found[0].as_dict() if found[0] is not None
                                       else {"none": found[1]})
-        result.meta.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        atomic.write_text(result.meta, json.dumps(meta, indent=2) + "\n")
         if (system.scenario.output.plot if plot is None else plot) and len(run.data) > 1:
             from orchestrate.results.panel_plot import plot_by_meaning  # matplotlib
 

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from orchestrate.results import atomic
 from orchestrate.run.recorder import DTYPES, CsvError, read_csv, write_csv
 from orchestrate.run.signals import Signal
 
@@ -133,14 +134,14 @@ def write_mat(path: Path, data: NDArray[np.void], signals: Sequence[Signal]) -> 
 
 
 def write_result(path: Path, data: NDArray[np.void], signals: Sequence[Signal]) -> Path:
-    """Write data in the format its suffix names (.csv, .parquet, .mat)."""
-    if path.suffix == ".csv":
-        write_csv(path, data)
-        return path
-    if path.suffix == ".parquet":
-        return write_parquet(path, data, signals)
-    if path.suffix == ".mat":
-        return write_mat(path, data, signals)
+    """Write data in the format its suffix names (.csv, .parquet, .mat), whole or not at all
+    (orchestrate.results.atomic: OutputError when the file cannot be kept)."""
+    writers: dict[str, Callable[[Path], object]] = {
+        ".csv": lambda tmp: write_csv(tmp, data),
+        ".parquet": lambda tmp: write_parquet(tmp, data, signals),
+        ".mat": lambda tmp: write_mat(tmp, data, signals)}
+    if path.suffix in writers:
+        return atomic.write_with(path, writers[path.suffix])
     raise ResultError(f"{path.name}: no result format for {path.suffix!r} "
                       f"(one of {', '.join(SUFFIX.values())})")
 

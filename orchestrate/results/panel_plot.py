@@ -13,6 +13,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from orchestrate.results import atomic
 from orchestrate.results.layout import (
     Panel,
     PanelSpec,
@@ -86,8 +87,10 @@ def plot_panels(data: NDArray[np.void], panels: Sequence[Panel], path: Path | Bi
     if title:
         fig.suptitle(title)
     if isinstance(path, Path):
-        path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png", metadata={"Software": None})
+        atomic.write_with(path, lambda tmp: fig.savefig(tmp, format="png",
+                                                        metadata={"Software": None}))
+    else:
+        fig.savefig(path, format="png", metadata={"Software": None})
     return path
 
 

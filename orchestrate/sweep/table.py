@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from orchestrate.results import atomic
 from orchestrate.scenario.schema import ScalarValue
 from orchestrate.sweep.execute import RunRecord
 from orchestrate.sweep.spec import Run
@@ -51,12 +52,13 @@ def _text(value: Cell) -> str:
 def write_csv(path: Path, columns: Sequence[str], rows: Sequence[Sequence[Cell]]) -> Path:
     """Header, then one line per run; floats as the shortest repr that reads back to the
     same double (nan, inf as such), Booleans true/false."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", encoding="utf-8", newline="") as handle:
-        writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(columns)
-        writer.writerows([_text(v) for v in row] for row in rows)
-    return path
+    def write(tmp: Path) -> None:
+        with tmp.open("w", encoding="utf-8", newline="") as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(columns)
+            writer.writerows([_text(v) for v in row] for row in rows)
+
+    return atomic.write_with(path, write)
 
 
 def have_pyarrow() -> bool:
@@ -81,9 +83,7 @@ def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[Sequence[Ce
         values = [row[j] for row in rows]
         arrays.append(pa.array(values, type=arrow[types.get(name, "String")]))
     table = pa.Table.from_arrays(arrays, names=list(columns))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    pq.write_table(table, path)
-    return path
+    return atomic.write_with(path, lambda tmp: pq.write_table(table, tmp))
 
 
 # ---- trajectories ------------------------------------------------------------------------------
@@ -122,15 +122,16 @@ def trajectory_arrays(runs: Sequence[Run], records: Mapping[int, RunRecord],
 
 def write_npz(path: Path, arrays: Mapping[str, NDArray[np.generic]]) -> Path:
     """np.load-able .npz with fixed member timestamps (np.savez stamps the current time)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-        for name, array in arrays.items():
-            buffer = io.BytesIO()
-            np.lib.format.write_array(buffer, np.asanyarray(array), allow_pickle=False)
-            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            archive.writestr(info, buffer.getvalue())
-    return path
+    def write(tmp: Path) -> None:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            for name, array in arrays.items():
+                buffer = io.BytesIO()
+                np.lib.format.write_array(buffer, np.asanyarray(array), allow_pickle=False)
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                archive.writestr(info, buffer.getvalue())
+
+    return atomic.write_with(path, write)
 
 
 # ---- the summary plot ------------------------------------------------------------------------
@@ -185,6 +186,5 @@ def plot_summary(path: Path, title: str, trajectories: Mapping[str, NDArray[np.g
         ax.tick_params(labelsize="small")
     if title:
         fig.suptitle(title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png", metadata={"Software": None})
-    return path
+    return atomic.write_with(path, lambda tmp: fig.savefig(tmp, format="png",
+                                                           metadata={"Software": None}))

@@ -15,6 +15,7 @@ from fmpy.util import validate_signal
 from numpy.typing import NDArray
 
 from orchestrate.errors import Location, UserError
+from orchestrate.results import atomic
 from orchestrate.results.files import RunResult, run_scenario
 from orchestrate.results.report.folder import write_dir_report
 from orchestrate.run.recorder import CsvError, read_csv
@@ -211,8 +212,11 @@ def plot_checks(checks: list[SignalCheck], out: Path, title: str) -> None:
     axes[-1][1].set_xlabel("time [s]")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(out, dpi=100, metadata={"Software": None})
-    plt.close(fig)
+    try:
+        atomic.write_with(out, lambda tmp: fig.savefig(tmp, format="png", dpi=100,
+                                                       metadata={"Software": None}))
+    finally:
+        plt.close(fig)
 
 
 def validate_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None,
@@ -230,7 +234,7 @@ def validate_scenario(scenario: Scenario | str | Path, out_dir: str | Path | Non
     folder = run.out_dir
     stem = run.name or scen.source.name
     summary = folder / f"{stem}_validation.json"
-    summary.write_text(json.dumps({
+    atomic.write_text(summary, json.dumps({
         "scenario": str(scen.file) if scen.file else stem,
         "passed": result.passed,
         "note": result.note,
@@ -240,7 +244,7 @@ def validate_scenario(scenario: Scenario | str | Path, out_dir: str | Path | Non
                      "reference_column": c.reference_column,
                      "tolerance_abs": c.tolerance_abs, "tolerance_rel": c.tolerance_rel}
                     for c in checks],
-    }, indent=2) + "\n", encoding="utf-8")
+    }, indent=2) + "\n")
     result.files.append(summary)
     if plot and checks:
         png = folder / f"{stem}_validation.png"

@@ -16,6 +16,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from orchestrate.results import atomic
+
 if TYPE_CHECKING:
     from orchestrate.validation.compare import SignalCheck
 
@@ -110,6 +112,4 @@ def junit_xml(suites: Sequence[Suite], name: str = "orchestrate validate",
 
 
 def write_junit(path: Path, suites: Sequence[Suite], name: str = "orchestrate validate") -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(junit_xml(suites, name))
-    return path
+    return atomic.write_bytes(path, junit_xml(suites, name))

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from html import escape
 from pathlib import Path
 
+from orchestrate.results import atomic
+
 REPORT = "report.html"   # the page of a result folder
 
 CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'"
@@ -176,6 +178,4 @@ def render(report: Report) -> str:
 
 
 def write_report(path: Path, report: Report) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render(report), encoding="utf-8")
-    return path
+    return atomic.write_text(path, render(report))
