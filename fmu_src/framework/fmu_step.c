@@ -38,6 +38,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     }
     inst->s.time = t + h;
     inst->dirty = 1;
+    if (inst->s.terminate_requested) { /* the step is made, and the model ends the simulation */
+        inst->s.state = FMU_STATE_STEP_FAILED;
+        return fmi2Discard;
+    }
     return status;
 }
 

@@ -167,6 +167,13 @@ class Recorder:
             self.rows = rows - 1
             self.write_post()
 
+    def append(self, t: float) -> None:
+        """After a stop: one more row at time t, the output bus and the input bus as they
+        are (the row at the last successful time of an FMU that ended the simulation)."""
+        if self.rows < self.capacity:
+            self.write_pre(t)
+            self.write_post()
+
     def result(self) -> NDArray[np.void]:
         """The complete rows as a packed structured array (fields in column order)."""
         n = self.rows

@@ -3,8 +3,13 @@
 back and the step retried in halves.
 
 * **Requested termination** (FMI 2.0, 4.2.3): fmi2DoStep returns fmi2Discard and
-  fmi2GetBooleanStatus(fmi2Terminated) is true. The run ends at that communication point
-  as a success (``Termination``).
+  fmi2GetBooleanStatus(fmi2Terminated) is true. The run ends as a success
+  (``Termination``). When the FMU's fmi2LastSuccessfulTime is the step's end (it completed
+  the step, then ended the simulation, as the Reference-FMUs' Stair does), the result gets
+  a last row there with the outputs every instance then reports (``last_row``; an instance
+  later in the order that had not stepped yet reports its outputs at the step's start), as
+  fmpy's simulate_fmu and the Reference-FMUs' own reference results record it; otherwise
+  (a step not made, or made in part) the result ends at the step's start.
 * **Discard without termination**: when every instance can get and set its FMU state and
   can vary its communication step, and no instance has a step multiple, every chunk of the
   step loop starts at a checkpoint (fmi2GetFMUstate of every instance and a copy of the
@@ -21,7 +26,7 @@ from __future__ import annotations
 import ctypes
 import logging
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,8 +46,9 @@ MAX_DEPTH = 5          # a discarded macro step is tried with 2, 4, 8, 16, 32 su
 
 @dataclass(frozen=True)
 class Termination:
-    """An instance ended the simulation: the run stops at `time` (its last communication
-    point), as a success."""
+    """An instance ended the simulation: the run stops at `time` (the result's last row: its
+    last successful time when that is after the step's start, else the step's start), as a
+    success."""
 
     instance: str
     time: float
@@ -63,6 +69,25 @@ def termination(plan: Plan, failed: StepFailed) -> Termination | None:
     if not slave.terminated():
         return None
     return Termination(slave.name, plan.system.time(failed.k), slave.last_successful_time())
+
+
+def last_row(plan: Plan, ended: Termination, k: int) -> Termination:
+    """After the termination in macro step k: when the instance's last successful time is
+    t_k+1 (to within rounding), the row at t_k+1 with the outputs every instance reports
+    then, and the termination at that time; else the termination as it is."""
+    t = plan.system.time(k + 1)
+    lst = ended.last_successful_time
+    if lst is None or abs(lst - t) > 1e-9 * max(1.0, abs(t)):
+        return ended
+    try:
+        for inst in plan.order:
+            if inst.multiple == 1:   # the others hold their outputs to their step's end
+                inst.get_outputs(t)
+    except FmuFailure as exc:
+        LOG.warning("no row at the last successful time %r: %s", lst, exc)
+        return ended
+    plan.recorder.append(t)
+    return replace(ended, time=t)
 
 
 def retry_blocker(system: System) -> str | None:

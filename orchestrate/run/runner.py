@@ -20,7 +20,7 @@ from orchestrate.run.loop.step_loop import step_loop
 from orchestrate.run.pacing import Overrun, Pacer, PaceStats
 from orchestrate.run.plan import build_plan, initialize
 from orchestrate.run.recorder import DTYPES, Column
-from orchestrate.run.recovery import MAX_DEPTH, Recovery, Termination, termination
+from orchestrate.run.recovery import MAX_DEPTH, Recovery, Termination, last_row, termination
 from orchestrate.run.system import Instances, System
 from orchestrate.scenario.schema import ScalarValue
 
@@ -169,6 +169,8 @@ def simulate(system: System, live: Instances,
             marks.append(time.perf_counter())
         recovery.close()
     rec.stopped(k, begun)
+    if ended is not None:
+        ended = last_row(plan, ended, k)
     for problem in live.terminate(system.time(k)):
         LOG.warning("%s", problem)
     wall = time.perf_counter() - wall
@@ -178,7 +180,8 @@ def simulate(system: System, live: Instances,
                 for name, slave in live.slaves.items() if slave.warnings}
     return RunData(data=rec.result(), columns=rec.columns, failure=failure,
                    interrupted=interrupted, steps=k, wall_time=wall,
-                   simulated_time=system.time(k) - system.start,
+                   simulated_time=(system.time(k) if ended is None else ended.time)
+                   - system.start,
                    pacing=None if pacer is None else pacer.stats(), overrun=overrun,
                    termination=ended, retries=recovery.retries, warnings=warnings,
                    loop=stepper.kind, loop_note=note,

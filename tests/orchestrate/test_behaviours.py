@@ -69,6 +69,32 @@ def test_requested_termination_ends_the_run_as_a_success(tmp_path: Path,
     assert reference["time"][-1] == pytest.approx(data["time"][-1])   # fmpy ends there too
 
 
+@pytest.mark.parametrize("loop", ["c", "python"])
+def test_termination_after_a_completed_step_records_its_end(
+        tmp_path: Path, test_fmus: dict[str, Path], loop: str) -> None:
+    # as the Reference-FMUs' Stair: the step from 0.29 is made, then the FMU ends the
+    # simulation (Discard, Terminated, fmi2LastSuccessfulTime = 0.3); fmpy's own master
+    # records the outputs at 0.3, and so does the run now (it used to stop at 0.29)
+    parameters = {"t_end": 0.3, "complete_last_step": True}
+    scenario = {"fmus": {"term": {"path": str(test_fmus["Terminator"]),
+                                  "parameters": parameters}},
+                "stimuli": {"term.u": 2.0},
+                "experiment": {"stop": 1.0, "step": 0.01}}
+    proc, meta = _run(tmp_path, scenario, "--loop", loop)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    reference = fmpy.simulate_fmu(str(test_fmus["Terminator"]), stop_time=1.0,
+                                  output_interval=0.01, logger=_ignore, output=["x"],
+                                  start_values={"u": 2.0, **parameters})
+    data = read_csv(tmp_path / "out" / "s.csv")
+    assert len(data) == len(reference) == 31
+    np.testing.assert_array_equal(data["time"], reference["time"])
+    np.testing.assert_allclose(data["term.x"], reference["x"], rtol=0, atol=1e-15)
+    assert meta["status"] == "terminated"
+    assert meta["terminated_by"] == {"instance": "term", "time": 0.3,
+                                     "last_successful_time": 0.3}
+    assert "terminated by instance 'term' at t = 0.3 after 29 of 100 steps" in proc.stdout
+
+
 def test_termination_in_a_coupled_system(tmp_path: Path, test_fmus: dict[str, Path]) -> None:
     scenario = {"fmus": {"w": {"path": str(test_fmus["Warner"])},
                          "term": {"path": str(test_fmus["Terminator"]),
@@ -346,3 +372,26 @@ def test_validate_after_requested_termination(tmp_path: Path, test_fmus: dict[st
         assert proc.returncode == 1
         assert "the reference's 50 rows after it have no result and fail" in proc.stdout
         assert "validation FAILED" in proc.stdout
+
+
+def test_validate_compares_the_row_at_the_last_successful_time(
+        tmp_path: Path, test_fmus: dict[str, Path]) -> None:
+    # the step from 0.49 is made and the FMU ends the simulation: the reference's row at 0.5
+    # is compared with the result's row there (before, the run ended at 0.49 and it was not)
+    t = np.round(np.arange(101) * 0.01, 12)          # the reference: x = 2 t on [0, 1]
+    (tmp_path / "ref.csv").write_text('"time","x"\n' + "".join(
+        f"{a!r},{2.0 * a!r}\n" for a in t.tolist()))
+    scenario = {"fmus": {"term": {"path": str(test_fmus["Terminator"]),
+                                  "parameters": {"t_end": 0.5, "complete_last_step": True}}},
+                "stimuli": {"term.u": 2.0},
+                "experiment": {"stop": 1.0, "step": 0.01},
+                "validation": {"reference": "ref.csv", "instance": "term",
+                               "tolerance": {"abs": 1e-12, "rel": 1e-12}, "tube": None,
+                               "allow_early_termination": True}}
+    path = helpers.write_scenario(tmp_path, scenario, "s")
+    proc = helpers.cli("validate", str(path), "--out", str(tmp_path / "out"), "--no-plot",
+                       cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "term ended the run at t = 0.5: compared up to that time (50 reference rows " \
+        "after it not compared" in proc.stdout
+    assert "validation passed: 1 of 1" in proc.stdout

@@ -1,6 +1,8 @@
 /* Terminator.fmu (a test FMU, tests/fmus/): x integrates the input u (x' = u, exact for an
  * input held over the step) and the FMU ends the simulation at t_end: a step that would go
- * beyond t_end returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is true. */
+ * beyond t_end returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is true. With
+ * complete_last_step (as the Reference-FMUs' Stair), the step that reaches t_end is made
+ * and then the simulation ends: Discard, Terminated, fmi2LastSuccessfulTime = its end. */
 #include "fmu_framework.h"
 
 void model_initialize_data(FmuInstance *inst, ModelData *d)
@@ -32,6 +34,13 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 
 fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
+    if (d->v.complete_last_step && t + h >= d->v.t_end - fmu_time_epsilon(d->v.t_end)) {
+        d->v.x += h * d->v.u;
+        fmu_request_termination(inst);
+        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+                "the simulation ends at t = %.12g (t_end = %.12g)", t + h, d->v.t_end);
+        return fmi2OK;
+    }
     if (t + h > d->v.t_end + fmu_time_epsilon(d->v.t_end)) {
         fmu_request_termination(inst);
         fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
