@@ -7,7 +7,10 @@ is exactly Python's) into the cache folder ``$ORCHESTRATE_CACHE``, else
 ``$XDG_CACHE_HOME/orchestrate``, else ``~/.cache/orchestrate``, as
 ``<name>-<sha256 of compiler, flags and source>.so`` (written under a temporary name and
 renamed, so processes building the same source at once never load a half-written file).
-A library found there is loaded without compiling; in a process each is loaded once.
+A library found there is loaded without compiling; in a process each is loaded once. The
+folder is created 0700, and a library is loaded from it only while it is owned by the user
+and writable by no one else (POSIX): otherwise CompileError (the run uses the Python loop),
+since whoever can write there could put code in the next run (docs/security.md).
 """
 
 from __future__ import annotations
@@ -60,6 +63,7 @@ def library(source: str, name: str = "loop") -> ctypes.CDLL:
     path = folder / f"{name}-{key[:32]}.so"
     if path in _LOADED:
         return _LOADED[path]
+    _private(folder)
     if not path.is_file():
         _build(cc, source, folder, path)
     try:
@@ -72,6 +76,20 @@ def library(source: str, name: str = "loop") -> ctypes.CDLL:
             raise CompileError(f"cannot load {path}: {exc}") from None
     _LOADED[path] = lib
     return lib
+
+
+def _private(folder: Path) -> None:
+    """Create the cache folder 0700; CompileError when others could write into it."""
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(mode=0o700, exist_ok=True)
+        info = folder.stat()
+    except OSError as exc:
+        raise CompileError(f"cannot create the cache folder {folder}: {exc}") from None
+    if sys.platform != "win32" and (info.st_uid != os.getuid() or info.st_mode & 0o022):
+        raise CompileError(f"the cache folder {folder} is not yours alone (owner {info.st_uid}, "
+                           f"mode {info.st_mode & 0o777:o}); no compiled step loop is loaded "
+                           "from it (chmod go-w it, or set ORCHESTRATE_CACHE)")
 
 
 def _build(cc: str, source: str, folder: Path, path: Path) -> None:

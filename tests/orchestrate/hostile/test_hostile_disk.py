@@ -98,7 +98,7 @@ def test_the_helper_keeps_the_old_file_when_a_write_fails(tmp_path: Path) -> Non
         tmp.write_text("half")
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    with pytest.raises(atomic.OutputError, match="table.csv: No space left on device"):
+    with pytest.raises(atomic.OutputError, match=r"table\.csv: No space left on device"):
         atomic.write_with(target, fails)
     assert target.read_text() == "old\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["table.csv"]
