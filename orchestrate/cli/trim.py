@@ -76,6 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def command(args: argparse.Namespace) -> int:
     from orchestrate.control.target import target
     from orchestrate.control.trim import trim
+    from orchestrate.results import atomic
     from orchestrate.scenario.point import write_point
 
     tgt = target(args.scenario, args.instance, args.finite_differences)
@@ -85,6 +86,6 @@ def command(args: argparse.Namespace) -> int:
     result = trim(tgt, fixed, list(args.free), dict(args.bound), args.tolerance)
     print(result.summary())
     if args.out is not None:
-        write_point(result.point, args.out)
+        atomic.write_with(args.out, lambda tmp: write_point(result.point, tmp))
         print(f"wrote {args.out}")
     return 0

@@ -28,6 +28,7 @@ from orchestrate.control.evaluator import EvaluationError
 from orchestrate.control.modes import Mode, format_modes, modes
 from orchestrate.control.target import Target, target
 from orchestrate.errors import Location, UserError
+from orchestrate.results import atomic
 from orchestrate.scenario.point import OperatingPoint, read_point
 from orchestrate.scenario.schema import Scenario
 
@@ -129,17 +130,17 @@ def linearize(scenario: Scenario | str | Path, instance: str | None,
 
 
 def write(lin: Linearization, path: Path) -> tuple[Path, Path]:
-    """LIN.json and LIN.npz (same stem, same folder)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """LIN.json and LIN.npz (same stem, same folder), each whole or not at all."""
     text = json.dumps(lin.to_json(), indent=2)
     # one line per matrix row: collapse the innermost arrays of numbers
     text = re.sub(r"\[\s+([-+0-9.eE,\s]*?)\s+\]",
                   lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
-    path.write_text(text + "\n", encoding="utf-8")
+    atomic.write_text(path, text + "\n")
     npz = path.with_suffix(".npz")
-    np.savez(npz, A=lin.A, B=lin.B, C=lin.C, D=lin.D, dt=np.float64(lin.dt),
-             states=np.array(lin.states), inputs=np.array(lin.inputs),
-             outputs=np.array(lin.outputs))
+    atomic.write_with(npz, lambda tmp: np.savez(
+        tmp, A=lin.A, B=lin.B, C=lin.C, D=lin.D, dt=np.float64(lin.dt),
+        states=np.array(lin.states), inputs=np.array(lin.inputs),
+        outputs=np.array(lin.outputs)))
     return path, npz
 
 

@@ -23,9 +23,9 @@ from orchestrate.errors import Location, UserError
 
 Position = tuple[int, int]
 
-MAX_BYTES = 512 * 1024        # an input file's size (scenarios are a few kB)
+MAX_BYTES = 256 * 1024        # an input file's size (scenarios are a few kB)
 MAX_DEPTH = 50                # nested mappings and lists (scenarios nest 6 deep)
-MAX_NODES = 200_000           # values after expanding aliases (keys and values counted)
+MAX_NODES = 100_000           # values after expanding aliases (keys and values counted)
 LIMITS_DOC = "see 'Limits' in docs/scenario.md"
 NodePath = tuple[str | int, ...]
 
@@ -220,6 +220,49 @@ def _to_python(node: yaml.Node, path: NodePath, src: Source) -> object:
     return _scalar(node, src.file)
 
 
+_BRACKETS = re.compile(r"""[\[\]{}\n"']|(?:^|(?<=\s))#""")
+_QUOTED_END = {'"': re.compile(r'(?:[^"\\]|\\.)*"', re.S), "'": re.compile(r"(?:[^']|'')*'")}
+
+
+def _flow_depth_at(text: str) -> Location | None:
+    """Where flow brackets ([ and {; comments and quoted scalars skipped) first open
+    MAX_DEPTH + 1 deep, when they go on to open 4 * MAX_DEPTH deep: PyYAML's scanner reads
+    such a run ahead (50,000 brackets take it a second), so it is refused before the
+    scanner sees it; the composer refuses what is between (``_Loader``)."""
+    if text.count("[") + text.count("{") <= 4 * MAX_DEPTH:
+        return None
+    depth, first, line, line_start, pos = 0, None, 1, 0, 0
+    while (match := _BRACKETS.search(text, pos)) is not None:
+        char, pos = match.group(), match.end()
+        if char == "\n":
+            line, line_start = line + 1, pos
+        elif char == "#":
+            newline = text.find("\n", pos)
+            pos = len(text) if newline < 0 else newline
+        elif char in "\"'":
+            before = text[line_start:match.start()].rstrip()
+            if before and before[-1] not in ":-[{,?":
+                continue                      # an apostrophe inside a plain scalar
+            end = _QUOTED_END[char].match(text, pos)
+            skipped = text[pos:end.end()] if end else text[pos:]
+            line += skipped.count("\n")
+            if "\n" in skipped:
+                line_start = pos + skipped.rindex("\n") + 1
+            pos += len(skipped)
+        elif char in "[{":
+            depth += 1
+            if depth == MAX_DEPTH + 1 and first is None:
+                first = (line, match.start() - line_start + 1)
+            if depth >= 4 * MAX_DEPTH:
+                assert first is not None
+                return Location(None, *first)
+        else:
+            depth = max(0, depth - 1)
+            if depth <= MAX_DEPTH:
+                first = None
+    return None
+
+
 def parse_yaml(text: str, file: Path | None) -> tuple[object, Source]:
     """Parse YAML text into plain Python values plus the positions of every node."""
     base = file.parent if file is not None else Path.cwd()
@@ -227,6 +270,10 @@ def parse_yaml(text: str, file: Path | None) -> tuple[object, Source]:
     if len(text) > MAX_BYTES:
         raise UserError(f"the YAML text is {len(text):,} characters; input files are limited "
                         f"to {MAX_BYTES:,} bytes", Location(file), LIMITS_DOC)
+    deep = _flow_depth_at(text)
+    if deep is not None:
+        raise UserError(f"the YAML nests deeper than {MAX_DEPTH} levels",
+                        Location(file, deep.line, deep.col), f"flatten the file ({LIMITS_DOC})")
     try:
         loader = _Loader(text, file)
         try:

@@ -26,10 +26,22 @@ def test_alias_bomb(tmp_path: Path, capsys: pytest.CaptureFixture[str], command:
     status, _, err = run_cli(capsys, command, str(path))
     assert time.perf_counter() - started < 1.0
     assert status == 2 and "Traceback" not in err
-    # the first alias on the line of a5 passes the bound: the aliases of the lines before
-    # expand to 123,330 values, a4 itself to 111,111
-    line = next(i for i, x in enumerate(alias_bomb().splitlines(), 1) if x.startswith("a5:"))
-    assert first_line(err) == (f"error: {path}:{line}:10: the YAML expands to more than "
+    # where the expansion passes the bound, counted independently: the nodes written before
+    # (keys; a0's list and values; each finished line's list) and the aliases' sizes
+    sizes = [11]
+    for _ in range(1, 9):
+        sizes.append(1 + 10 * sizes[-1])
+    total, place = 12, None
+    for i in range(1, 9):
+        total += 1                                   # the key a<i>
+        for j in range(10):
+            total += sizes[i - 1]
+            if total > MAX_NODES and place is None:
+                place = (i + 1, len(f"a{i}: &a{i} [") + 1 + j * len(f"*a{i - 1}, "))
+        total += 1                                   # the list of line a<i>
+    assert place is not None
+    line, col = place
+    assert first_line(err) == (f"error: {path}:{line}:{col}: the YAML expands to more than "
                                f"{MAX_NODES:,} values (aliases expanded)")
 
 
@@ -83,3 +95,13 @@ def test_the_limits_are_those_the_docs_state() -> None:
     assert f"{MAX_BYTES // 1024} KiB" in limits and f"{MAX_DEPTH} levels" in limits
     assert f"{MAX_NODES:,} values" in limits
     assert source.LIMITS_DOC == "see 'Limits' in docs/scenario.md"
+
+
+def test_brackets_in_strings_and_comments_are_no_nesting(tmp_path: Path) -> None:
+    text = (f'a: "{"[" * 300}"\nc: \'{"{" * 300} it\'\'s\'\n# {"[" * 300}\n'
+            "d: don't [1]\nb: [[1]]\n")
+    data, _ = parse_yaml(text, tmp_path / "s.yaml")
+    assert data == {"a": "[" * 300, "c": "{" * 300 + " it's", "d": "don't [1]", "b": [[1]]}
+    with pytest.raises(UserError, match="nests deeper than 50 levels") as caught:
+        parse_yaml("x: 1\ny: " + "{a: " * 300 + "1" + "}" * 300, tmp_path / "s.yaml")
+    assert (caught.value.line, caught.value.col) == (2, 4 + 50 * 4)
