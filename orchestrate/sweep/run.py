@@ -18,6 +18,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from orchestrate.errors import UserError
+from orchestrate.fmi.fmu_io import extract, remove_extracted
 from orchestrate.paths import display_path
 from orchestrate.sweep.checks import Sweep, load_sweep, variable_type
 from orchestrate.sweep.execute import (
@@ -113,6 +114,14 @@ class SweepResult:
         return "\n".join(lines)
 
 
+def _check_fmus(sweep: Sweep) -> None:
+    """Each FMU's archive and library checked here, once, before any worker gets it
+    (fmi/archive.py, fmi/binary.py): a hostile FMU is one message, not a failure per run."""
+    models = {inst.model.path: inst.model for inst in sweep.system.instances.values()}
+    for model in models.values():
+        remove_extracted(extract(model))
+
+
 def run_sweep(sweep: Sweep | str | Path, *, workers: int | None = None,
               scheduler: str | None = None, client: object | None = None,
               out_dir: str | Path | None = None, plot: bool | None = None,
@@ -142,6 +151,7 @@ def run_sweep(sweep: Sweep | str | Path, *, workers: int | None = None,
         raise UserError(f"cannot write the results to {out}: {exc.strerror or exc}",
                         sweep.where("output", "dir") if out_dir is None else None,
                         "choose another folder with --out DIR") from None
+    _check_fmus(sweep)
     job = make_job(sweep, loop)
     runs = sweep.runs
     bar = _bar(len(runs), sweep.name, progress)

@@ -203,3 +203,16 @@ def test_a_missing_library_is_named(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert status == 2
     assert (f"FMU renamed.fmu: no library {LIBRARY} (modelIdentifier 'Warner'; the folder "
             "holds: Other.so)") in first_line(err)
+
+
+def test_a_sweep_checks_its_fmus_once_before_the_workers(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], warner: Path) -> None:
+    fmu = rebuilt(warner, tmp_path / "arm.fmu", replace={LIBRARY: elf_header(183)})
+    scenario(tmp_path, fmu, "base")
+    sweep = tmp_path / "sw.yaml"
+    sweep.write_text("base: base.yaml\ngrid:\n  w.u_max: [1.0, 2.0]\nmetrics:\n"
+                     "  - {name: y_end, kind: final_value, signal: w.y}\n")
+    status, _, err = run_cli(capsys, "sweep", str(sweep), "--workers", "2", "--out",
+                             str(tmp_path / "out"))
+    assert status == 2
+    assert first_line(err).startswith(f"error: {fmu}: FMU arm.fmu: the library {LIBRARY} ")
