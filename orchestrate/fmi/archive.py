@@ -91,7 +91,7 @@ def _raise_fix(what: str) -> str:
 
 def _bad_name(name: str) -> bool:
     parts = PurePosixPath(name).parts
-    return (name.startswith("/") or "\\" in name or "\x00" in name or ".." in parts
+    return (name.startswith("/") or "\x00" in name or ".." in parts
             or (bool(parts) and ":" in parts[0]))
 
 
@@ -118,6 +118,10 @@ def check(path: Path, what: str, limits: Limits | None = None) -> list[zipfile.Z
         if _bad_name(name):
             raise ArchiveError(f"the {what} holds a file outside itself: {name!r}", where,
                                f"rebuild the {what}")
+        if "\\" in name:
+            raise ArchiveError(f"the {what} names a file with backslashes: {name!r} (ZIP "
+                               "archives separate folders with '/')", where,
+                               f"rebuild the {what} with a ZIP tool that writes '/'")
         if name in seen:
             raise ArchiveError(f"the {what} holds {name!r} twice", where, f"rebuild the {what}")
         seen.add(name)

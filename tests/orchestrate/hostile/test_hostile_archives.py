@@ -122,7 +122,8 @@ def test_a_forged_size_stops_the_extraction(tmp_path: Path,
 @pytest.mark.parametrize(("name", "expected"), [
     ("../evil.txt", "the FMU holds a file outside itself: '../evil.txt'"),
     ("/etc/evil", "the FMU holds a file outside itself: '/etc/evil'"),
-    ("resources\\..\\evil", "the FMU holds a file outside itself: 'resources\\\\..\\\\evil'"),
+    ("resources\\..\\evil", "the FMU names a file with backslashes: 'resources\\\\..\\\\evil' "
+     "(ZIP archives separate folders with '/')"),
 ])
 def test_names_outside_the_fmu(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                warner: Path, name: str, expected: str) -> None:
