@@ -217,3 +217,17 @@ def test_a_sweep_checks_its_fmus_once_before_the_workers(
                              str(tmp_path / "out"))
     assert status == 2
     assert first_line(err).startswith(f"error: {fmu}: FMU arm.fmu: the library {LIBRARY} ")
+
+
+def test_an_entity_bomb_in_the_model_description(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str],
+                                                 warner: Path) -> None:
+    text = zipfile.ZipFile(warner).read("modelDescription.xml").decode()
+    entities = "".join(f'<!ENTITY a{i} "{f"&a{i - 1};" * 10}">' for i in range(1, 10))
+    at = text.index("<fmiModelDescription")
+    bomb = (text[:at] + f'<!DOCTYPE fmiModelDescription [<!ENTITY a0 "xxxxxxxxxx">{entities}]>'
+            + text[at:].replace('description="', 'description="&a9;', 1))
+    fmu = rebuilt(warner, tmp_path / "laughs.fmu", replace={"modelDescription.xml": bomb.encode()})
+    status, err = _run(tmp_path, capsys, fmu)
+    assert status == 2
+    assert "is not a valid FMU: Maximum entity amplification factor exceeded" in first_line(err)
