@@ -8,5 +8,7 @@ FMU state, terminate, status and log).
 names    FMI statuses (``Status``), an instance's life cycle (``SlaveState``), variable
          types, ``FmuFailure``
 fmu_io   fmpy: the model description, extraction, instances, raw calls, logging
+archive  FMUs and SSP packages checked before they are extracted, and extracted checked
+binary   an FMU's library checked before fmpy loads it
 info     an FMU's interface table (``orchestrate info``)
 """
