@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.errors import Location, UserError, close_matches
+from orchestrate.results import atomic
 from orchestrate.scenario.source import read_input_file
 
 FloatArray = NDArray[np.float64]
@@ -107,7 +108,5 @@ def write_table(file: Path, columns: dict[str, FloatArray]) -> None:
     file.parent.mkdir(parents=True, exist_ok=True)
     names = list(columns)
     data = np.column_stack([columns[n] for n in names])
-    with file.open("w", encoding="utf-8", newline="") as out:
-        out.write(",".join(names) + "\n")
-        for row in data:
-            out.write(",".join(repr(float(v)) for v in row) + "\n")
+    lines = [",".join(names), *(",".join(repr(float(v)) for v in row) for row in data)]
+    atomic.write_text(file, "\n".join(lines) + "\n")

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from orchestrate.estimate.fit import FitResult
 from orchestrate.estimate.problem import ExperimentData, Free
 from orchestrate.estimate.statistics import Estimate, Statistics
+from orchestrate.results import atomic
 
 FloatArray = NDArray[np.float64]
 
@@ -160,10 +161,10 @@ def summary(outcome: Outcome) -> str:
 def write_outputs(outcome: Outcome, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = [out / "estimate.json"]
-    files[0].write_text(json.dumps(to_json(outcome), indent=2) + "\n", encoding="utf-8")
+    atomic.write_text(files[0], json.dumps(to_json(outcome), indent=2) + "\n")
     if outcome.stats is not None:
         files.append(out / "parameters.yaml")
-        files[-1].write_text(parameters_yaml(outcome), encoding="utf-8")
+        atomic.write_text(files[-1], parameters_yaml(outcome))
     return files
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrate.estimate.output import Outcome
+from orchestrate.results import atomic
 
 
 def _png(fig: object) -> bytes:
@@ -50,7 +51,7 @@ def write_plots(outcome: Outcome, out: Path) -> list[tuple[str, bytes]]:
         fig.tight_layout()
         png = _png(fig)
         plt.close(fig)
-        (out / f"fit_{e.name}.png").write_bytes(png)
+        atomic.write_bytes(out / f"fit_{e.name}.png", png)
         images.append((f"{e.name}: measured and {role}, residuals / sigma underneath", png))
     if outcome.stats is not None and len(fit.problem.free) > 1:
         names = [f.name for f in fit.problem.free]
@@ -67,6 +68,6 @@ def write_plots(outcome: Outcome, out: Path) -> list[tuple[str, bytes]]:
         fig.tight_layout()
         png = _png(fig)
         plt.close(fig)
-        (out / "correlation.png").write_bytes(png)
+        atomic.write_bytes(out / "correlation.png", png)
         images.append(("correlation matrix of the estimates", png))
     return images

@@ -1,6 +1,6 @@
 """Fuzzing (issue 22): hypothesis-generated YAML (random nesting, anchors and aliases, tags,
-types, keys near the schema's) into the scenario and sweep loaders and the YAML loader that
-the estimation files share (scenario/source.py), and random byte and member mutations of an
+types, keys near the schema's) into the scenario, sweep and estimation loaders and the YAML
+loader they share (scenario/source.py), and random byte and member mutations of an
 FMU and of an SSP package into `run`. Every case ends in a UserError (exit 2), a run (exit 0,
 or 1 when the FMU stops it), never another exception, within a time bound per case.
 
@@ -27,6 +27,7 @@ from hypothesis import strategies as st
 
 from orchestrate.cli import main
 from orchestrate.errors import UserError
+from orchestrate.estimate.spec import load_estimation
 from orchestrate.scenario.load import load_scenario
 from orchestrate.scenario.source import parse_yaml
 from orchestrate.sweep.checks import load_sweep
@@ -108,6 +109,8 @@ def _loads(kind: str, text: str, folder: Path) -> None:
             load_scenario(path)
         elif kind == "sweep":
             load_sweep(path)
+        elif kind == "estimation":
+            load_estimation(path)
         else:
             parse_yaml(text, path)
     except UserError as exc:   # one message: the place, what, the fix
@@ -126,7 +129,7 @@ def folder(tmp_path_factory: pytest.TempPathFactory, test_fmus: dict[str, Path])
     return out
 
 
-@pytest.mark.parametrize("kind", ["scenario", "sweep", "yaml"])
+@pytest.mark.parametrize("kind", ["scenario", "sweep", "estimation", "yaml"])
 def test_fuzzed_yaml_documents(folder: Path, kind: str) -> None:
     @FUZZ
     @given(yaml_text())
