@@ -87,8 +87,9 @@ def test_member_count_and_size_limits(tmp_path: Path, warner: Path) -> None:
     with pytest.raises(archive.ArchiveError, match=r"holds 56 files; the limit is 50 "
                        r"\(ORCHESTRATE_ARCHIVE_MAX_MEMBERS\)"):
         archive.check(fmu, "FMU", archive.Limits(members=50))
-    with pytest.raises(archive.ArchiveError, match=r"'binaries/linux64/Warner.so' is 34.5 "
-                       r"KiB uncompressed; the limit is 10 KiB"):
+    library = zipfile.ZipFile(warner).getinfo("binaries/linux64/Warner.so").file_size
+    with pytest.raises(archive.ArchiveError, match=rf"'binaries/linux64/Warner.so' is "
+                       rf"{library / 1024:.3g} KiB uncompressed; the limit is 10 KiB"):
         archive.check(warner, "FMU", archive.Limits(member_bytes=10 * 1024))
     with pytest.raises(archive.ArchiveError, match=r"more than 50 KiB uncompressed"):
         archive.check(warner, "FMU", archive.Limits(total_bytes=50 * 1024))
