@@ -6,6 +6,22 @@
 
 #include "fmi2Functions.h"
 
+/* The model API's own names for statuses and value types, free of an FMI version (the
+   framework maps them to each version's); for now aliases of the FMI 2.0 ones. */
+typedef fmi2Status FmuStatus;
+#define FMU_OK fmi2OK
+#define FMU_WARNING fmi2Warning
+#define FMU_DISCARD fmi2Discard
+#define FMU_ERROR fmi2Error
+#define FMU_FATAL fmi2Fatal
+#define FMU_PENDING fmi2Pending
+typedef fmi2ValueReference FmuValueReference;
+typedef fmi2Real FmuReal;
+typedef fmi2Integer FmuInteger;
+typedef fmi2Boolean FmuBoolean;
+#define FMU_TRUE fmi2True
+#define FMU_FALSE fmi2False
+
 typedef enum { FMU_REAL, FMU_INTEGER, FMU_BOOLEAN } FmuType;
 
 typedef enum {
