@@ -86,7 +86,7 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     d->next_k = 0;
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     CtrlParams p;
     LqgParams q;
@@ -95,10 +95,10 @@ fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
     lqg_params_of(&d->v, &q);
     if (ctrl_check_params(&p, message, sizeof(message)) != 0
         || (d->v.mode == MODE_LQG && lqg_check_params(&q, message, sizeof(message)) != 0)) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "invalid parameter: %s", message);
-        return fmi2Error;
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "invalid parameter: %s", message);
+        return FMU_ERROR;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 /* Start of both laws (the one not selected stays unused): the outputs of either are the
@@ -144,7 +144,7 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     d->v.u2 = u[1];
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     double u[2];
     (void)t;
@@ -152,11 +152,11 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
     d->v.u1 = u[0];
     d->v.u2 = u[1];
     d->next_k = 0;
-    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "start voltages u1 = %g V, u2 = %g V", u[0], u[1]);
-    return fmi2OK;
+    fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "start voltages u1 = %g V, u2 = %g V", u[0], u[1]);
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     CtrlParams p;
     LqgParams q;
@@ -176,10 +176,10 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
         d->v.u2 = u[1];
         d->next_k++;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     CtrlParams p;
@@ -189,11 +189,11 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     params_of(&d->v, &p);
     inputs_of(&d->v, &in);
     if ((until - inst->s.start_time) / p.Ts - (double)d->next_k > 1e6) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "fmi2NewDiscreteStates: t = %.12g lies more than 1e6 sample instants after the "
                 "next one, %.12g; enter event mode at every nextEventTime", t,
                 inst->s.start_time + (double)d->next_k * p.Ts);
-        return fmi2Error;
+        return FMU_ERROR;
     }
     while (inst->s.start_time + (double)d->next_k * p.Ts <= until) {
         ctrl_sample(&p, &d->s, &in, u);
@@ -203,5 +203,5 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     }
     *next_defined = 1;
     *next_time = inst->s.start_time + (double)d->next_k * p.Ts;
-    return fmi2OK;
+    return FMU_OK;
 }

@@ -57,9 +57,9 @@ static void state_of(const ModelVariables *v, double x[HELI_N_STATES])
     x[HELI_OMEGA2] = v->omega2;
 }
 
-static fmi2Integer saturated(long n)
+static FmuInteger saturated(long n)
 {
-    return n > 2147483647L ? (fmi2Integer)2147483647L : (fmi2Integer)n;
+    return n > 2147483647L ? (FmuInteger)2147483647L : (FmuInteger)n;
 }
 
 void model_initialize_data(FmuInstance *inst, ModelData *d)
@@ -71,15 +71,15 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     refresh_parameters(d);
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     ModelData tmp = *d;
     double a, b, c, min_d11;
     refresh_parameters(&tmp);
     if (!(tmp.q.m > 0.0)) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "m = m_l + m1 + m2 + m_w = %g: the arm needs a positive total mass", tmp.q.m);
-        return fmi2Error;
+        return FMU_ERROR;
     }
     /* D11(theta) = [cos sin] [[J_L + J_A, -h m l_c], [-h m l_c, h^2 m + J_A]] [cos sin]^T */
     a = tmp.q.J_L + tmp.p.J_A;
@@ -87,13 +87,13 @@ fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
     c = tmp.p.h * tmp.p.h * tmp.q.m + tmp.p.J_A;
     min_d11 = 0.5 * ((a + c) - sqrt((a - c) * (a - c) + 4.0 * b * b));
     if (!(min_d11 > 1e-12 * (a + c))) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "the azimuth inertia D11(theta) reaches %g kg.m2 (h = %g, J_A = %g, J_L = %g, "
                 "l_c = %g): it must stay positive for every theta; use h > 0 or J_A > 0",
                 min_d11, tmp.p.h, tmp.p.J_A, tmp.q.J_L, tmp.q.l_c);
-        return fmi2Error;
+        return FMU_ERROR;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -128,16 +128,16 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     v->rhs_evaluations = saturated(d->evaluations);
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)inst;
     (void)t;
     refresh_parameters(d);
     d->h_next = 0.0;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     double x[HELI_N_STATES];
     RhsContext ctx;
@@ -154,11 +154,11 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     d->evaluations += counters.evaluations;
     d->steps += counters.steps;
     if (result != DOPRI5_OK) {
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "fmi2DoStep: the step from t = %.12g to %.12g failed: %s (theta = %g, dphi = %g); "
                 "the state stays at t = %.12g", t, t + h, dopri5_result_text(result), v->theta,
                 v->dphi, t);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     v->phi = x[HELI_PHI];
     v->dphi = x[HELI_DPHI];
@@ -166,10 +166,10 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     v->dtheta = x[HELI_DTHETA];
     v->omega1 = x[HELI_OMEGA1];
     v->omega2 = x[HELI_OMEGA2];
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)inst;
@@ -177,11 +177,11 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     (void)t;
     (void)next_time;
     *next_defined = 0; /* purely continuous: no events */
-    return fmi2OK;
+    return FMU_OK;
 }
 
 /* Row of the Jacobian for an unknown, or -1 - i for the state x[i] (an output too). */
-static int jacobian_row(fmi2ValueReference vr)
+static int jacobian_row(FmuValueReference vr)
 {
     switch (vr) {
     case VR_der_phi: return HELI_JAC_ROW_DER_PHI;
@@ -208,7 +208,7 @@ static int jacobian_row(fmi2ValueReference vr)
     }
 }
 
-static int jacobian_column(fmi2ValueReference vr)
+static int jacobian_column(FmuValueReference vr)
 {
     switch (vr) {
     case VR_phi: return HELI_JAC_COL_PHI;
@@ -223,9 +223,9 @@ static int jacobian_column(fmi2ValueReference vr)
     }
 }
 
-fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
-                                        const fmi2ValueReference unknown[], size_t n_unknown,
-                                        const fmi2ValueReference known[], size_t n_known,
+FmuStatus model_directional_derivative(FmuInstance *inst, ModelData *d,
+                                        const FmuValueReference unknown[], size_t n_unknown,
+                                        const FmuValueReference known[], size_t n_known,
                                         const double dv_known[], double dv_unknown[])
 {
     double x[HELI_N_STATES], u[2], J[HELI_JAC_ROWS][HELI_JAC_COLS];
@@ -239,16 +239,16 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
         int row = jacobian_row(unknown[i]);
         double sum = 0.0;
         if (row >= HELI_JAC_ROWS) {
-            fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "value reference %u is not an unknown",
+            fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "value reference %u is not an unknown",
                     (unsigned)unknown[i]);
-            return fmi2Error;
+            return FMU_ERROR;
         }
         for (j = 0; j < n_known; j++) {
             int col = jacobian_column(known[j]);
             if (col >= HELI_JAC_COLS) {
-                fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "value reference %u is not a known",
+                fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "value reference %u is not a known",
                         (unsigned)known[j]);
-                return fmi2Error;
+                return FMU_ERROR;
             }
             if (row >= 0) {
                 sum += J[row][col] * dv_known[j];
@@ -258,5 +258,5 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
         }
         dv_unknown[i] = sum;
     }
-    return fmi2OK;
+    return FMU_OK;
 }

@@ -45,14 +45,14 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     capture(d, 0);
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     if (d->v.Ts < 1e-9) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "Ts = %g s is below the time resolution 1e-9 s",
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "Ts = %g s is below the time resolution 1e-9 s",
                 d->v.Ts);
-        return fmi2Error;
+        return FMU_ERROR;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -70,16 +70,16 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     v->phi_meas = quantise(d->held_phi + v->bias_phi + v->sigma_phi * z_phi, v->quant_phi);
     v->theta_meas =
         quantise(d->held_theta + v->bias_theta + v->sigma_theta * z_theta, v->quant_theta);
-    v->sample_index = d->k > 2147483647 ? 2147483647 : (fmi2Integer)d->k;
+    v->sample_index = d->k > 2147483647 ? 2147483647 : (FmuInteger)d->k;
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     capture(d, sample_at(inst, d, t));
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     /* the inputs are held over the step: they are the sample at t when t is a sample
        instant (set since the outputs were last read), and a sample instant inside
@@ -92,10 +92,10 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     if (k_end > k_start) {
         capture(d, k_end);
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     int64_t k = sample_at(inst, d, t);
@@ -104,5 +104,5 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     }
     *next_defined = 1;
     *next_time = inst->s.start_time + (double)(k + 1) * d->v.Ts;
-    return fmi2OK;
+    return FMU_OK;
 }

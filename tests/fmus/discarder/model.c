@@ -1,5 +1,5 @@
 /* Discarder.fmu (a test FMU, tests/fmus/): x integrates the input u (x' = u, exact for an
- * input held over the step); a step longer than h_max is refused with fmi2Discard (the FMU
+ * input held over the step); a step longer than h_max is refused with FMU_DISCARD (the FMU
  * stays at the communication point, ready for a shorter step after fmi2SetFMUstate or as it
  * is). steps counts the completed steps and h_last is the size of the last one. */
 #include "fmu_framework.h"
@@ -10,11 +10,11 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     (void)inst;
     (void)d;
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -23,29 +23,29 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)inst;
     (void)d;
     (void)t;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     if (h > d->v.h_max * (1.0 + 1e-9)) {
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "the step of %.12g s from t = %.12g is longer than h_max = %.12g s", h, t,
                 d->v.h_max);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     d->v.x += h * d->v.u;
     d->v.steps += 1;
     d->v.h_last = h;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)inst;
@@ -53,5 +53,5 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     (void)t;
     (void)next_time;
     *next_defined = 0; /* Model Exchange: no time events (and no continuous states) */
-    return fmi2OK;
+    return FMU_OK;
 }

@@ -1,6 +1,6 @@
 /* Terminator.fmu (a test FMU, tests/fmus/): x integrates the input u (x' = u, exact for an
  * input held over the step) and the FMU ends the simulation at t_end: a step that would go
- * beyond t_end returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is true. */
+ * beyond t_end returns FMU_DISCARD and fmi2GetBooleanStatus(fmi2Terminated) is true. */
 #include "fmu_framework.h"
 
 void model_initialize_data(FmuInstance *inst, ModelData *d)
@@ -9,11 +9,11 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     (void)inst;
     (void)d;
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -22,28 +22,28 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)inst;
     (void)d;
     (void)t;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     if (t + h > d->v.t_end + fmu_time_epsilon(d->v.t_end)) {
         fmu_request_termination(inst);
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "the simulation ends at t = %.12g: the step to %.12g would pass t_end = %.12g",
                 t, t + h, d->v.t_end);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     d->v.x += h * d->v.u;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)inst;
@@ -51,5 +51,5 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     (void)t;
     (void)next_time;
     *next_defined = 0; /* Model Exchange: no time events (and no continuous states) */
-    return fmi2OK;
+    return FMU_OK;
 }
