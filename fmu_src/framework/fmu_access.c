@@ -1,4 +1,5 @@
-/* fmi2Get/Set{Real,Integer,Boolean,String}: value references checked against the generated
+/* Getting and setting values (fmi2Get/Set{Real,Integer,Boolean,String}; the fmi3 layer's
+   Float64, Int32 and Boolean ones): value references checked against the generated
    variable table, values checked against each variable's rules. */
 #include <math.h>
 #include <string.h>
@@ -7,7 +8,7 @@
 
 static const char *const type_names[] = {"Real", "Integer", "Boolean"};
 
-static const FmuVariable *lookup(FmuInstance *inst, fmi2ValueReference vr, FmuType type,
+static const FmuVariable *lookup(FmuInstance *inst, FmuValueReference vr, FmuType type,
                                  const char *function)
 {
     const FmuVariable *var;
@@ -30,7 +31,7 @@ void *fmu_value_address(FmuInstance *inst, const FmuVariable *var)
     return (char *)&inst->s.data.v + var->offset;
 }
 
-static int arrays_ok(FmuInstance *inst, const char *function, size_t nvr, const void *vr,
+int fmu_arrays_ok(FmuInstance *inst, const char *function, size_t nvr, const void *vr,
                      const void *value)
 {
     if (nvr > 0 && (vr == NULL || value == NULL)) {
@@ -73,9 +74,10 @@ static int settable(FmuInstance *inst, const FmuVariable *var, const char *funct
                               ? "it is calculated by the FMU"
                           : inst->s.state == FMU_STATE_CONTINUOUS
                               ? "continuous-time mode takes continuous inputs only (Model "
-                                "Exchange: fmi2SetContinuousStates for the states, event mode "
-                                "for the rest)"
-                              : "it is not tunable; set it before fmi2ExitInitializationMode";
+                                "Exchange: " FMU_PREFIX "SetContinuousStates for the states, "
+                                "event mode for the rest)"
+                              : "it is not tunable; set it before " FMU_PREFIX
+                                "ExitInitializationMode";
         fmu_error(inst, "%s: %s cannot be set in state '%s': %s", function, var->name,
                   fmu_state_name(inst->s.state), why);
     }
@@ -105,34 +107,44 @@ int fmu_real_allowed(FmuInstance *inst, const FmuVariable *var, double value,
     return 1;
 }
 
-static fmi2Status after_set(FmuInstance *inst, int parameters_changed)
+static FmuStatus after_set(FmuInstance *inst, int parameters_changed)
 {
     inst->dirty = 1;
     if (parameters_changed &&
         (inst->s.state == FMU_STATE_STEP_COMPLETE || inst->s.state == FMU_STATE_EVENT)) {
         return fmu_leave(inst, model_validate(inst, &inst->s.data));
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 /* The getters of the three types differ only in the element type. */
-static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                             void *value, FmuType type, size_t size, const char *function)
+FmuStatus fmu_get_values(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
+                         void *value, FmuType type, size_t size, const char *function)
 {
     size_t i;
-    FmuInstance *inst = fmu_enter(c, MASK_Get, function);
-    if (inst == NULL || !arrays_ok(inst, function, nvr, vr, value)) {
-        return fmi2Error;
+    if (!fmu_arrays_ok(inst, function, nvr, vr, value)) {
+        return FMU_ERROR;
     }
     fmu_update_calculated(inst);
     for (i = 0; i < nvr; i++) {
         const FmuVariable *var = lookup(inst, vr[i], type, function);
         if (var == NULL) {
-            return fmi2Error;
+            return FMU_ERROR;
         }
         memcpy((char *)value + i * size, fmu_value_address(inst, var), size);
     }
-    return fmi2OK;
+    return FMU_OK;
+}
+
+#if MODEL_FMI_VERSION == 2
+static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                             void *value, FmuType type, size_t size, const char *function)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Get, function);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    return (fmi2Status)fmu_get_values(inst, vr, nvr, value, type, size, function);
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -157,37 +169,42 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
                          fmi2String value[])
 {
     FmuInstance *inst = fmu_enter(c, MASK_Get, "fmi2GetString");
-    if (inst == NULL || !arrays_ok(inst, "fmi2GetString", nvr, vr, value)) {
+    if (inst == NULL || !fmu_arrays_ok(inst, "fmi2GetString", nvr, vr, value)) {
         return fmi2Error;
     }
     if (nvr > 0) {
-        return fmu_error(inst, "fmi2GetString: %s has no String variables (value reference %u)",
+        return (fmi2Status)fmu_error(inst, "fmi2GetString: %s has no String variables (value reference %u)",
                          MODEL_IDENTIFIER_STRING, (unsigned)vr[0]);
     }
     return fmi2OK;
 }
 
+#endif
+
 /* Check one value for its variable and convert it to the stored form; 0 rejects it (after
    logging why). */
-typedef int (*Accept)(FmuInstance *inst, const FmuVariable *var, const void *in, void *out);
+typedef int (*Accept)(FmuInstance *inst, const FmuVariable *var, const void *in, void *out,
+                      const char *function);
 
-static int accept_real(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+static int accept_real(FmuInstance *inst, const FmuVariable *var, const void *in, void *out,
+                       const char *function)
 {
-    fmi2Real value;
+    double value;
     memcpy(&value, in, sizeof(value));
-    if (!fmu_real_allowed(inst, var, value, "fmi2SetReal")) {
+    if (!fmu_real_allowed(inst, var, value, function)) {
         return 0;
     }
     memcpy(out, &value, sizeof(value));
     return 1;
 }
 
-static int accept_integer(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+static int accept_integer(FmuInstance *inst, const FmuVariable *var, const void *in, void *out,
+                          const char *function)
 {
-    fmi2Integer value;
+    FmuInteger value;
     memcpy(&value, in, sizeof(value));
     if ((var->has_min && value < var->min) || (var->has_max && value > var->max)) {
-        fmu_error(inst, "fmi2SetInteger: %s = %d is outside its range [%g, %g]", var->name,
+        fmu_error(inst, "%s: %s = %d is outside its range [%g, %g]", function, var->name,
                   (int)value, var->min, var->max);
         return 0;
     }
@@ -195,69 +212,82 @@ static int accept_integer(FmuInstance *inst, const FmuVariable *var, const void 
     return 1;
 }
 
-static int accept_boolean(FmuInstance *inst, const FmuVariable *var, const void *in, void *out)
+static int accept_boolean(FmuInstance *inst, const FmuVariable *var, const void *in, void *out,
+                          const char *function)
 {
-    fmi2Boolean value;
+    FmuBoolean value;
     (void)inst;
     (void)var;
+    (void)function;
     memcpy(&value, in, sizeof(value));
-    value = value ? fmi2True : fmi2False;
+    value = value ? FMU_TRUE : FMU_FALSE;
     memcpy(out, &value, sizeof(value));
     return 1;
 }
 
-static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                             const void *value, FmuType type, size_t size, Accept accept,
-                             const char *function)
+FmuStatus fmu_set_values(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
+                         const void *value, FmuType type, size_t size, const char *function)
 {
     size_t i;
     int parameters = 0;
-    FmuInstance *inst = fmu_enter(c, MASK_Set, function);
-    if (inst == NULL || !arrays_ok(inst, function, nvr, vr, value)) {
-        return fmi2Error;
+    const Accept accept = type == FMU_REAL      ? accept_real
+                          : type == FMU_INTEGER ? accept_integer
+                                                : accept_boolean;
+    if (!fmu_arrays_ok(inst, function, nvr, vr, value)) {
+        return FMU_ERROR;
     }
     for (i = 0; i < nvr; i++) {
         const FmuVariable *var = lookup(inst, vr[i], type, function);
         if (var == NULL || !settable(inst, var, function) ||
-            !accept(inst, var, (const char *)value + i * size, fmu_value_address(inst, var))) {
-            return fmi2Error;
+            !accept(inst, var, (const char *)value + i * size, fmu_value_address(inst, var),
+                    function)) {
+            return FMU_ERROR;
         }
         parameters |= var->causality == FMU_PARAMETER;
     }
     return after_set(inst, parameters);
 }
 
+#if MODEL_FMI_VERSION == 2
+static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                             const void *value, FmuType type, size_t size, const char *function)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_Set, function);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    return (fmi2Status)fmu_set_values(inst, vr, nvr, value, type, size, function);
+}
+
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[])
 {
-    return set_values(c, vr, nvr, value, FMU_REAL, sizeof(fmi2Real), accept_real,
-                      "fmi2SetReal");
+    return set_values(c, vr, nvr, value, FMU_REAL, sizeof(fmi2Real), "fmi2SetReal");
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
 {
-    return set_values(c, vr, nvr, value, FMU_INTEGER, sizeof(fmi2Integer), accept_integer,
-                      "fmi2SetInteger");
+    return set_values(c, vr, nvr, value, FMU_INTEGER, sizeof(fmi2Integer), "fmi2SetInteger");
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[])
 {
-    return set_values(c, vr, nvr, value, FMU_BOOLEAN, sizeof(fmi2Boolean), accept_boolean,
-                      "fmi2SetBoolean");
+    return set_values(c, vr, nvr, value, FMU_BOOLEAN, sizeof(fmi2Boolean), "fmi2SetBoolean");
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[])
 {
     FmuInstance *inst = fmu_enter(c, MASK_Set, "fmi2SetString");
-    if (inst == NULL || !arrays_ok(inst, "fmi2SetString", nvr, vr, value)) {
+    if (inst == NULL || !fmu_arrays_ok(inst, "fmi2SetString", nvr, vr, value)) {
         return fmi2Error;
     }
     if (nvr > 0) {
-        return fmu_error(inst, "fmi2SetString: %s has no String variables (value reference %u)",
+        return (fmi2Status)fmu_error(inst, "fmi2SetString: %s has no String variables (value reference %u)",
                          MODEL_IDENTIFIER_STRING, (unsigned)vr[0]);
     }
     return fmi2OK;
 }
+#endif

@@ -1,4 +1,5 @@
-/* fmi2GetDirectionalDerivative, for both interfaces: the framework checks the value
+/* Directional derivatives (fmi2GetDirectionalDerivative; fmi3's directional and adjoint
+   derivatives build on the same check), for both interfaces: the framework checks the value
    references (unknowns: outputs and state derivatives; knowns: continuous states and
    inputs), the model computes the product of its Jacobian with the seed dvKnown. */
 #include <math.h>
@@ -6,7 +7,7 @@
 #include "fmu_internal.h"
 
 /* Is vr in the list (fmu_state_vr or fmu_derivative_vr, each ending with 0)? */
-static int listed(const fmi2ValueReference *list, fmi2ValueReference vr)
+static int listed(const FmuValueReference *list, FmuValueReference vr)
 {
     size_t i;
     for (i = 0; list[i] != 0; i++) {
@@ -17,17 +18,16 @@ static int listed(const fmi2ValueReference *list, fmi2ValueReference vr)
     return 0;
 }
 
-static int references_ok(FmuInstance *inst, const fmi2ValueReference vr[], size_t n,
-                         int unknowns)
+static int references_ok(FmuInstance *inst, const FmuValueReference vr[], size_t n,
+                         int unknowns, const char *function)
 {
     size_t i;
     for (i = 0; i < n; i++) {
         const FmuVariable *var;
         int ok;
         if (vr[i] == 0 || vr[i] > MODEL_N_VARIABLES) {
-            fmu_error(inst, "fmi2GetDirectionalDerivative: value reference %u is not a variable "
-                            "of %s (valid: 1..%d)", (unsigned)vr[i], MODEL_IDENTIFIER_STRING,
-                      MODEL_N_VARIABLES);
+            fmu_error(inst, "%s: value reference %u is not a variable of %s (valid: 1..%d)",
+                      function, (unsigned)vr[i], MODEL_IDENTIFIER_STRING, MODEL_N_VARIABLES);
             return 0;
         }
         var = &fmu_variable_table[vr[i]];
@@ -35,8 +35,8 @@ static int references_ok(FmuInstance *inst, const fmi2ValueReference vr[], size_
              (unknowns ? var->causality == FMU_OUTPUT || listed(fmu_derivative_vr, vr[i])
                        : var->causality == FMU_INPUT || listed(fmu_state_vr, vr[i]));
         if (!ok) {
-            fmu_error(inst, "fmi2GetDirectionalDerivative: %s (value reference %u) cannot be %s; "
-                            "%s", var->name, (unsigned)vr[i], unknowns ? "an unknown" : "a known",
+            fmu_error(inst, "%s: %s (value reference %u) cannot be %s; %s", function,
+                      var->name, (unsigned)vr[i], unknowns ? "an unknown" : "a known",
                       unknowns ? "unknowns are Real outputs and state derivatives"
                                : "knowns are continuous states and Real inputs");
             return 0;
@@ -45,53 +45,63 @@ static int references_ok(FmuInstance *inst, const fmi2ValueReference vr[], size_
     return 1;
 }
 
+FmuStatus fmu_directional_derivative(FmuInstance *inst, const FmuValueReference unknown[],
+                                     size_t n_unknown, const FmuValueReference known[],
+                                     size_t n_known, const double dv_known[],
+                                     double dv_unknown[], const char *function)
+{
+#if MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE
+    size_t i;
+    if ((n_unknown > 0 && (unknown == NULL || dv_unknown == NULL)) ||
+        (n_known > 0 && (known == NULL || dv_known == NULL))) {
+        return fmu_error(inst, "%s: an array is NULL but its length is not 0 (nUnknown = %lu, "
+                               "nKnown = %lu)", function, (unsigned long)n_unknown,
+                         (unsigned long)n_known);
+    }
+    if (n_unknown > 16u * (MODEL_N_VARIABLES + 1u) || n_known > 16u * (MODEL_N_VARIABLES + 1u)) {
+        return fmu_error(inst, "%s: nUnknown = %lu or nKnown = %lu is implausibly large for %d "
+                               "variables", function, (unsigned long)n_unknown,
+                         (unsigned long)n_known, MODEL_N_VARIABLES);
+    }
+    if (!references_ok(inst, unknown, n_unknown, 1, function) ||
+        !references_ok(inst, known, n_known, 0, function)) {
+        return FMU_ERROR;
+    }
+    for (i = 0; i < n_known; i++) {
+        if (!isfinite(dv_known[i])) {
+            return fmu_error(inst, "%s: dvKnown[%lu] = %g is not finite", function,
+                             (unsigned long)i, dv_known[i]);
+        }
+    }
+    fmu_update_calculated(inst);
+    return fmu_leave(inst, model_directional_derivative(inst, &inst->s.data, unknown, n_unknown,
+                                                        known, n_known, dv_known, dv_unknown));
+#else
+    (void)references_ok;
+    (void)unknown;
+    (void)n_unknown;
+    (void)known;
+    (void)n_known;
+    (void)dv_known;
+    (void)dv_unknown;
+    return fmu_error(inst, "%s: not supported (providesDirectionalDerivative=\"false\")",
+                     function);
+#endif
+}
+
+#if MODEL_FMI_VERSION == 2
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[])
 {
-    size_t i;
     FmuInstance *inst =
         fmu_enter(c, MASK_DirectionalDerivative, "fmi2GetDirectionalDerivative");
     if (inst == NULL) {
         return fmi2Error;
     }
-#if MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE
-    if ((nUnknown > 0 && (vUnknown_ref == NULL || dvUnknown == NULL)) ||
-        (nKnown > 0 && (vKnown_ref == NULL || dvKnown == NULL))) {
-        return fmu_error(inst, "fmi2GetDirectionalDerivative: an array is NULL but its length "
-                               "is not 0 (nUnknown = %lu, nKnown = %lu)",
-                         (unsigned long)nUnknown, (unsigned long)nKnown);
-    }
-    if (nUnknown > 16u * (MODEL_N_VARIABLES + 1u) || nKnown > 16u * (MODEL_N_VARIABLES + 1u)) {
-        return fmu_error(inst, "fmi2GetDirectionalDerivative: nUnknown = %lu or nKnown = %lu is "
-                               "implausibly large for %d variables", (unsigned long)nUnknown,
-                         (unsigned long)nKnown, MODEL_N_VARIABLES);
-    }
-    if (!references_ok(inst, vUnknown_ref, nUnknown, 1) ||
-        !references_ok(inst, vKnown_ref, nKnown, 0)) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nKnown; i++) {
-        if (!isfinite(dvKnown[i])) {
-            return fmu_error(inst, "fmi2GetDirectionalDerivative: dvKnown[%lu] = %g is not "
-                                   "finite", (unsigned long)i, dvKnown[i]);
-        }
-    }
-    fmu_update_calculated(inst);
-    return fmu_leave(inst, model_directional_derivative(inst, &inst->s.data, vUnknown_ref,
-                                                        nUnknown, vKnown_ref, nKnown, dvKnown,
-                                                        dvUnknown));
-#else
-    (void)i;
-    (void)references_ok;
-    (void)vUnknown_ref;
-    (void)nUnknown;
-    (void)vKnown_ref;
-    (void)nKnown;
-    (void)dvKnown;
-    (void)dvUnknown;
-    return fmu_error(inst, "fmi2GetDirectionalDerivative: not supported "
-                           "(providesDirectionalDerivative=\"false\")");
-#endif
+    return (fmi2Status)fmu_directional_derivative(inst, vUnknown_ref, nUnknown, vKnown_ref,
+                                                  nKnown, dvKnown, dvUnknown,
+                                                  "fmi2GetDirectionalDerivative");
 }
+#endif

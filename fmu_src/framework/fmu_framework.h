@@ -1,8 +1,10 @@
 /*
- * The FMI 2.0 framework shared by every FMU of the project, for Co-Simulation and Model
- * Exchange from the one binary.
+ * The FMI framework shared by every FMU of the project, for Co-Simulation and Model
+ * Exchange from the one binary, as an FMI 2.0 or an FMI 3.0 FMU over one model API.
  *
- * The framework owns the fmi2 entry points, the table of allowed calls per state, instance
+ * MODEL_FMI_VERSION (2 or 3, from the generated fmu_variables.h) selects the layer: the
+ * fmi2 entry points in fmu_*.c, or the fmi3 ones in fmi3_*.c (which the FMI 3.0 build adds;
+ * the shared logic of fmu_*.c serves both). The framework owns the entry points, the table of allowed calls per state, instance
  * memory (through the importer's callbacks), logging, variable access by value reference,
  * and FMU-state get/set/serialise. A model provides `model.h` (its ModelData struct, which
  * starts with the generated ModelVariables) and the hooks declared at the end of this file.
@@ -12,12 +14,22 @@
 
 #include <stddef.h>
 
-#include "fmi2Functions.h"
 #include "fmu_variables.h"
+#if MODEL_FMI_VERSION == 3
+#include "fmi3Functions.h"
+#else
+#include "fmi2Functions.h"
+#endif
 #include "model.h"
 
-/* The states of the FMI 2.0 state machines (one bit each, for call masks): step complete
-   and step failed are Co-Simulation's, event and continuous-time mode Model Exchange's. */
+#ifndef MODEL_NUMBER_OF_EVENT_INDICATORS
+#define MODEL_NUMBER_OF_EVENT_INDICATORS 0
+#endif
+
+/* The states of the FMI state machines (one bit each, for call masks): step complete (FMI
+   3.0: step mode) and step failed are Co-Simulation's, continuous-time mode Model
+   Exchange's, event mode Model Exchange's and (FMI 3.0, eventModeUsed) Co-Simulation's. FMI
+   3.0's configuration modes are never entered (no structural parameters). */
 typedef enum {
     FMU_STATE_INSTANTIATED = 1 << 0,
     FMU_STATE_INITIALIZATION = 1 << 1,
@@ -51,17 +63,32 @@ typedef struct {
     int stop_time_defined;
     double tolerance;
     int terminate_requested; /* the model ended the simulation (fmu_request_termination) */
+#if MODEL_FMI_VERSION == 3
+    int next_event_defined; /* the time event fmi3UpdateDiscreteStates reported last */
+    double next_event_time;
+#endif
     ModelData data;
 } FmuSnapshot;
 
 typedef struct FmuInstance {
     unsigned long magic;
+#if MODEL_FMI_VERSION == 3
+    fmi3LogMessageCallback logger;
+    void *(*allocate)(size_t, size_t); /* calloc and free: FMI 3.0 has no memory callbacks */
+    void (*release)(void *);
+    fmi3InstanceEnvironment environment;
+#else
     fmi2CallbackLogger logger;
     fmi2CallbackAllocateMemory allocate;
     fmi2CallbackFreeMemory release;
     fmi2ComponentEnvironment environment;
+#endif
     char name[FMU_NAME_LENGTH];
     int model_exchange; /* instantiated as fmi2ModelExchange (else fmi2CoSimulation) */
+#if MODEL_FMI_VERSION == 3
+    int event_mode_used;      /* fmi3InstantiateCoSimulation's eventModeUsed */
+    int early_return_allowed; /* ... and earlyReturnAllowed */
+#endif
     int logging_on;
     unsigned log_categories;
     int dirty; /* values were set since calculated values were last updated */
@@ -75,15 +102,16 @@ typedef struct FmuInstance {
 
 /* Log a message. Errors, discards and fatal messages always reach the logger; warnings and
    events only when logging is on and their category is enabled. */
-void fmu_log(FmuInstance *inst, fmi2Status status, unsigned category, const char *fmt, ...)
+void fmu_log(FmuInstance *inst, FmuStatus status, unsigned category, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
 
 /* The model ends the simulation at the current communication point: called from
-   model_do_step, which then returns fmi2Discard; fmi2GetBooleanStatus(fmi2Terminated) is
-   true from then on (until fmi2Reset, or fmi2SetFMUstate to a state from before). */
+   model_do_step, which then returns FMU_DISCARD; fmi2GetBooleanStatus(fmi2Terminated) (FMI
+   3.0: fmi3DoStep's terminateSimulation) is true from then on (until a reset, or a set FMU
+   state from before). */
 void fmu_request_termination(FmuInstance *inst);
 
 /* Communication points and sample instants are compared with this tolerance. */
@@ -94,9 +122,9 @@ double fmu_time_epsilon(double t);
 /* After the variables were set to their start values (instantiate, reset): set internals. */
 void model_initialize_data(FmuInstance *inst, ModelData *d);
 
-/* Checks that involve several variables; log and return fmi2Error when they fail. Called on
+/* Checks that involve several variables; log and return FMU_ERROR when they fail. Called on
    fmi2ExitInitializationMode and after values are set in step mode. */
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d);
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d);
 
 /* Compute calculated parameters and outputs from the current values. Called before values
    are read whenever values were set or time advanced (not before a step: a model whose step
@@ -104,27 +132,34 @@ fmi2Status model_validate(FmuInstance *inst, const ModelData *d);
 void model_calculate(FmuInstance *inst, ModelData *d);
 
 /* fmi2ExitInitializationMode: the inputs and parameters are final for time t. */
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t);
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t);
 
-/* Advance from t to t + h with the inputs held. On a status worse than fmi2Warning the
+/* Advance from t to t + h with the inputs held. On a status worse than FMU_WARNING the
    framework restores the data from before the step. */
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h);
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h);
 
-/* Model Exchange, fmi2NewDiscreteStates at time t (event mode, inputs final for t): update
+/* Event mode (Model Exchange: fmi2NewDiscreteStates, fmi3UpdateDiscreteStates; FMI 3.0
+   Co-Simulation with eventModeUsed: fmi3UpdateDiscreteStates) at time t, inputs final for t: update
    the discrete states and say when the next time event is (*next_defined = 0: none).
    The continuous states are the model's variables listed in fmu_state_vr; the framework
    reads their derivatives from the variables in fmu_derivative_vr after model_calculate. */
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time);
 
 #if MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE
 /* fmi2GetDirectionalDerivative at the current values: dv_unknown[i] = sum_j
    d unknown[i] / d known[j] * dv_known[j]. The framework has checked that the unknowns are
    outputs or state derivatives and the knowns states or inputs. */
-fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
-                                        const fmi2ValueReference unknown[], size_t n_unknown,
-                                        const fmi2ValueReference known[], size_t n_known,
+FmuStatus model_directional_derivative(FmuInstance *inst, ModelData *d,
+                                        const FmuValueReference unknown[], size_t n_unknown,
+                                        const FmuValueReference known[], size_t n_known,
                                         const double dv_known[], double dv_unknown[]);
+#endif
+
+#if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
+/* Model Exchange state events: the event indicators at the current values (the framework's
+   fmi2/fmi3GetEventIndicators); impacts are applied in model_event_update. */
+void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[]);
 #endif
 
 #endif

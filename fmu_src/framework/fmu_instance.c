@@ -1,4 +1,5 @@
-/* Instance life cycle: instantiate, set up, initialise, terminate, reset, free. */
+/* Instance life cycle: instantiate, set up, initialise, terminate, reset, free (the shared
+   logic, then the fmi2 entry points). */
 #include <math.h>
 #include <stdarg.h>
 #include <string.h>
@@ -40,13 +41,16 @@ int fmu_state_fits_interface(const FmuInstance *inst, FmuState state)
     case FMU_STATE_STEP_FAILED:
         return !inst->model_exchange;
     case FMU_STATE_EVENT:
+#if MODEL_FMI_VERSION == 3
+        return inst->model_exchange || inst->event_mode_used;
+#endif
     case FMU_STATE_CONTINUOUS:
         return inst->model_exchange;
     }
     return 0;
 }
 
-FmuInstance *fmu_enter(fmi2Component c, unsigned allowed_states, const char *function)
+FmuInstance *fmu_enter(void *c, unsigned allowed_states, const char *function)
 {
     FmuInstance *inst = (FmuInstance *)c;
     if (inst == NULL || inst->magic != FMU_INSTANCE_MAGIC) {
@@ -59,25 +63,25 @@ FmuInstance *fmu_enter(fmi2Component c, unsigned allowed_states, const char *fun
     return inst;
 }
 
-fmi2Status fmu_leave(FmuInstance *inst, fmi2Status status)
+FmuStatus fmu_leave(FmuInstance *inst, FmuStatus status)
 {
-    if (inst != NULL && status >= fmi2Error) {
+    if (inst != NULL && status >= FMU_ERROR) {
         inst->s.state = FMU_STATE_ERROR;
     }
     return status;
 }
 
-fmi2Status fmu_error(FmuInstance *inst, const char *fmt, ...)
+FmuStatus fmu_error(FmuInstance *inst, const char *fmt, ...)
 {
     va_list args;
     if (inst == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
     va_start(args, fmt);
-    fmu_vlog(inst, fmi2Error, FMU_LOG_ERROR, fmt, args);
+    fmu_vlog(inst, FMU_ERROR, FMU_LOG_ERROR, fmt, args);
     va_end(args);
     inst->s.state = FMU_STATE_ERROR;
-    return fmi2Error;
+    return FMU_ERROR;
 }
 
 void fmu_update_calculated(FmuInstance *inst)
@@ -88,7 +92,7 @@ void fmu_update_calculated(FmuInstance *inst)
     }
 }
 
-static void set_start_values(FmuInstance *inst)
+void fmu_set_start_values(FmuInstance *inst)
 {
     memset(&inst->s.data, 0, sizeof(inst->s.data));
     fmu_variables_set_start(&inst->s.data.v);
@@ -99,9 +103,78 @@ static void set_start_values(FmuInstance *inst)
     inst->s.stop_time = 0.0;
     inst->s.stop_time_defined = 0;
     inst->s.terminate_requested = 0;
+#if MODEL_FMI_VERSION == 3
+    inst->s.next_event_defined = 0;
+    inst->s.next_event_time = 0.0;
+#endif
     inst->s.tolerance = MODEL_DEFAULT_TOLERANCE;
     inst->dirty = 1;
 }
+
+void fmu_init_instance(FmuInstance *inst, const char *name, int model_exchange,
+                       int logging_on)
+{
+    size_t i;
+    inst->magic = FMU_INSTANCE_MAGIC;
+    inst->model_exchange = model_exchange;
+    for (i = 0; name[i] != '\0' && i + 1 < sizeof(inst->name); i++) {
+        inst->name[i] = name[i];
+    }
+    inst->logging_on = logging_on ? 1 : 0;
+    inst->log_categories =
+        logging_on ? (unsigned)FMU_LOG_ALL_CATEGORIES : (unsigned)(FMU_LOG_ERROR | FMU_LOG_FATAL);
+    fmu_set_start_values(inst);
+}
+
+FmuStatus fmu_setup_experiment(FmuInstance *inst, int tolerance_defined, double tolerance,
+                               double start_time, int stop_time_defined, double stop_time,
+                               const char *function)
+{
+    if (!isfinite(start_time)) {
+        return fmu_error(inst, "%s: startTime = %g is not finite", function, start_time);
+    }
+    if (stop_time_defined && !(isfinite(stop_time) && stop_time >= start_time)) {
+        return fmu_error(inst, "%s: stopTime = %g must be finite and >= startTime = %g",
+                         function, stop_time, start_time);
+    }
+    if (tolerance_defined) {
+        if (!(isfinite(tolerance) && tolerance > 0.0 && tolerance < 1.0)) {
+            return fmu_error(inst, "%s: tolerance = %g must lie in (0, 1)", function,
+                             tolerance);
+        }
+        inst->s.tolerance = tolerance < 1e-13 ? 1e-13 : tolerance;
+        if (tolerance < 1e-13) {
+            fmu_log(inst, FMU_OK, FMU_LOG_EVENTS,
+                    "%s: tolerance %g raised to 1e-13, the tightest the integrator can meet "
+                    "in double precision", function, tolerance);
+        }
+    }
+    inst->s.start_time = start_time;
+    inst->s.time = start_time;
+    inst->s.stop_time_defined = stop_time_defined ? 1 : 0;
+    inst->s.stop_time = stop_time_defined ? stop_time : 0.0;
+    return FMU_OK;
+}
+
+FmuStatus fmu_exit_initialization(FmuInstance *inst, FmuState next, const char *function)
+{
+    FmuStatus status = model_validate(inst, &inst->s.data);
+    if (status > FMU_WARNING) {
+        return fmu_leave(inst, status);
+    }
+    fmu_update_calculated(inst);
+    status = model_exit_initialization(inst, &inst->s.data, inst->s.time);
+    if (status > FMU_WARNING) {
+        return fmu_leave(inst, status);
+    }
+    inst->dirty = 1;
+    inst->s.state = next;
+    fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "%s: %s at t = %.12g", function,
+            fmu_state_name(inst->s.state), inst->s.time);
+    return status;
+}
+
+#if MODEL_FMI_VERSION == 2
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation,
@@ -111,7 +184,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     FmuInstance *inst;
     const char *name = instanceName != NULL ? instanceName : "";
     const char *problem = NULL;
-    size_t i;
     (void)fmuResourceLocation;
     (void)visible;
     if (functions == NULL || functions->allocateMemory == NULL || functions->freeMemory == NULL) {
@@ -143,20 +215,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     memset(inst, 0, sizeof(*inst));
-    inst->magic = FMU_INSTANCE_MAGIC;
     inst->logger = functions->logger;
     inst->allocate = functions->allocateMemory;
     inst->release = functions->freeMemory;
     inst->environment = functions->componentEnvironment;
-    inst->model_exchange = fmuType == fmi2ModelExchange;
-    for (i = 0; name[i] != '\0' && i + 1 < sizeof(inst->name); i++) {
-        inst->name[i] = name[i];
-    }
-    inst->logging_on = loggingOn ? 1 : 0;
-    inst->log_categories =
-        loggingOn ? (unsigned)FMU_LOG_ALL_CATEGORIES : (unsigned)(FMU_LOG_ERROR | FMU_LOG_FATAL);
-    set_start_values(inst);
-    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2Instantiate: %s %s instance \"%s\"",
+    fmu_init_instance(inst, name, fmuType == fmi2ModelExchange, loggingOn);
+    fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "fmi2Instantiate: %s %s instance \"%s\"",
             MODEL_IDENTIFIER_STRING, inst->model_exchange ? "model-exchange" : "co-simulation",
             inst->name);
     return inst;
@@ -191,30 +255,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     if (inst == NULL) {
         return fmi2Error;
     }
-    if (!isfinite(startTime)) {
-        return fmu_error(inst, "fmi2SetupExperiment: startTime = %g is not finite", startTime);
-    }
-    if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)) {
-        return fmu_error(inst, "fmi2SetupExperiment: stopTime = %g must be finite and >= "
-                               "startTime = %g", stopTime, startTime);
-    }
-    if (toleranceDefined) {
-        if (!(isfinite(tolerance) && tolerance > 0.0 && tolerance < 1.0)) {
-            return fmu_error(inst, "fmi2SetupExperiment: tolerance = %g must lie in (0, 1)",
-                             tolerance);
-        }
-        inst->s.tolerance = tolerance < 1e-13 ? 1e-13 : tolerance;
-        if (tolerance < 1e-13) {
-            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS,
-                    "fmi2SetupExperiment: tolerance %g raised to 1e-13, the tightest the "
-                    "integrator can meet in double precision", tolerance);
-        }
-    }
-    inst->s.start_time = startTime;
-    inst->s.time = startTime;
-    inst->s.stop_time_defined = stopTimeDefined ? 1 : 0;
-    inst->s.stop_time = stopTimeDefined ? stopTime : 0.0;
-    return fmi2OK;
+    return (fmi2Status)fmu_setup_experiment(inst, toleranceDefined, tolerance, startTime,
+                                            stopTimeDefined, stopTime, "fmi2SetupExperiment");
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c)
@@ -230,25 +272,13 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    fmi2Status status;
     FmuInstance *inst = fmu_enter(c, MASK_ExitInitializationMode, "fmi2ExitInitializationMode");
     if (inst == NULL) {
         return fmi2Error;
     }
-    status = model_validate(inst, &inst->s.data);
-    if (status > fmi2Warning) {
-        return fmu_leave(inst, status);
-    }
-    fmu_update_calculated(inst);
-    status = model_exit_initialization(inst, &inst->s.data, inst->s.time);
-    if (status > fmi2Warning) {
-        return fmu_leave(inst, status);
-    }
-    inst->dirty = 1;
-    inst->s.state = inst->model_exchange ? FMU_STATE_EVENT : FMU_STATE_STEP_COMPLETE;
-    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2ExitInitializationMode: %s at t = %.12g",
-            fmu_state_name(inst->s.state), inst->s.time);
-    return status;
+    return (fmi2Status)fmu_exit_initialization(
+        inst, inst->model_exchange ? FMU_STATE_EVENT : FMU_STATE_STEP_COMPLETE,
+        "fmi2ExitInitializationMode");
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)
@@ -267,7 +297,9 @@ fmi2Status fmi2Reset(fmi2Component c)
     if (inst == NULL) {
         return fmi2Error;
     }
-    set_start_values(inst);
-    fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "fmi2Reset: start values restored");
+    fmu_set_start_values(inst);
+    fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "fmi2Reset: start values restored");
     return fmi2OK;
 }
+
+#endif

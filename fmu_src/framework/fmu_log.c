@@ -9,16 +9,16 @@
 static const char *const category_names[] = {"logEvents", "logStatusWarning", "logStatusDiscard",
                                              "logStatusError", "logStatusFatal"};
 
-static unsigned category_for(fmi2Status status, unsigned category)
+static unsigned category_for(FmuStatus status, unsigned category)
 {
     switch (status) {
-    case fmi2Warning:
+    case FMU_WARNING:
         return FMU_LOG_WARNING;
-    case fmi2Discard:
+    case FMU_DISCARD:
         return FMU_LOG_DISCARD;
-    case fmi2Error:
+    case FMU_ERROR:
         return FMU_LOG_ERROR;
-    case fmi2Fatal:
+    case FMU_FATAL:
         return FMU_LOG_FATAL;
     default:
         return category;
@@ -36,6 +36,7 @@ static const char *category_name(unsigned category)
     return "logEvents";
 }
 
+#if MODEL_FMI_VERSION == 2
 /* The logger interprets its message as a format string ('%') with FMI's '#' escapes. */
 static void escape(const char *in, char *out, size_t out_len)
 {
@@ -48,8 +49,9 @@ static void escape(const char *in, char *out, size_t out_len)
     }
     out[j] = '\0';
 }
+#endif
 
-void fmu_vlog(FmuInstance *inst, fmi2Status status, unsigned category, const char *fmt,
+void fmu_vlog(FmuInstance *inst, FmuStatus status, unsigned category, const char *fmt,
               va_list args)
 {
     unsigned cat = category_for(status, category);
@@ -57,11 +59,18 @@ void fmu_vlog(FmuInstance *inst, fmi2Status status, unsigned category, const cha
         return;
     }
     vsnprintf(inst->message, sizeof(inst->message), fmt, args);
+#if MODEL_FMI_VERSION == 3
+    /* FMI 3.0's message is plain text (no format string, no escapes); fmi3 has no pending */
+    inst->logger(inst->environment, status > FMU_FATAL ? fmi3Error : (fmi3Status)status,
+                 category_name(cat), inst->message);
+#else
     escape(inst->message, inst->escaped, sizeof(inst->escaped));
-    inst->logger(inst->environment, inst->name, status, category_name(cat), inst->escaped);
+    inst->logger(inst->environment, inst->name, (fmi2Status)status, category_name(cat),
+                 inst->escaped);
+#endif
 }
 
-void fmu_log(FmuInstance *inst, fmi2Status status, unsigned category, const char *fmt, ...)
+void fmu_log(FmuInstance *inst, FmuStatus status, unsigned category, const char *fmt, ...)
 {
     va_list args;
     va_start(args, fmt);
@@ -90,37 +99,46 @@ static int find_category(const char *name, unsigned *bits)
     return 0;
 }
 
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
-                               const fmi2String categories[])
+FmuStatus fmu_set_debug_logging(FmuInstance *inst, int logging_on, size_t n_categories,
+                                const char *const categories[], const char *function)
 {
-    FmuInstance *inst = fmu_enter(c, MASK_SetDebugLogging, "fmi2SetDebugLogging");
     unsigned bits = 0;
     size_t i;
-    if (inst == NULL) {
-        return fmi2Error;
+    if (n_categories > 0 && categories == NULL) {
+        return fmu_error(inst, "%s: categories is NULL but nCategories = %lu", function,
+                         (unsigned long)n_categories);
     }
-    if (nCategories > 0 && categories == NULL) {
-        return fmu_error(inst, "fmi2SetDebugLogging: categories is NULL but nCategories = %lu",
-                         (unsigned long)nCategories);
-    }
-    for (i = 0; i < nCategories; i++) {
+    for (i = 0; i < n_categories; i++) {
         unsigned one = 0;
         if (categories[i] == NULL || !find_category(categories[i], &one)) {
-            return fmu_error(inst, "fmi2SetDebugLogging: unknown log category \"%s\"; known: "
-                                   "logEvents, logStatusWarning, logStatusDiscard, "
-                                   "logStatusError, logStatusFatal, logAll",
-                             categories[i] == NULL ? "(null)" : categories[i]);
+            return fmu_error(inst, "%s: unknown log category \"%s\"; known: logEvents, "
+                                   "logStatusWarning, logStatusDiscard, logStatusError, "
+                                   "logStatusFatal, logAll",
+                             function, categories[i] == NULL ? "(null)" : categories[i]);
         }
         bits |= one;
     }
-    if (nCategories == 0) {
+    if (n_categories == 0) {
         bits = FMU_LOG_ALL_CATEGORIES;
     }
-    inst->logging_on = loggingOn ? 1 : 0;
-    if (loggingOn) {
+    inst->logging_on = logging_on ? 1 : 0;
+    if (logging_on) {
         inst->log_categories |= bits;
     } else {
         inst->log_categories &= ~bits;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
+
+#if MODEL_FMI_VERSION == 2
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[])
+{
+    FmuInstance *inst = fmu_enter(c, MASK_SetDebugLogging, "fmi2SetDebugLogging");
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    return (fmi2Status)fmu_set_debug_logging(inst, loggingOn, nCategories, categories,
+                                             "fmi2SetDebugLogging");
+}
+#endif

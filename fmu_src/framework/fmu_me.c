@@ -1,5 +1,5 @@
 /* Model Exchange: time, continuous states and their derivatives, event and continuous-time
-   mode. The continuous states are ordinary model variables (fmu_state_vr), their derivatives
+   mode (the shared logic, then the fmi2 entry points). The continuous states are ordinary model variables (fmu_state_vr), their derivatives
    the der(x) variables (fmu_derivative_vr) that model_calculate brings up to date. */
 #include <math.h>
 #include <string.h>
@@ -22,13 +22,122 @@ static int vector_ok(FmuInstance *inst, const char *function, const void *array,
     return 1;
 }
 
-static double real_of(FmuInstance *inst, fmi2ValueReference vr)
+static double real_of(FmuInstance *inst, FmuValueReference vr)
 {
     double value;
     memcpy(&value, fmu_value_address(inst, &fmu_variable_table[vr]), sizeof(value));
     return value;
 }
 
+FmuStatus fmu_event_update(FmuInstance *inst, int *next_defined, double *next_time,
+                           const char *function)
+{
+    FmuStatus status;
+    fmu_update_calculated(inst);
+    *next_defined = 0;
+    *next_time = 0.0;
+    status = model_event_update(inst, &inst->s.data, inst->s.time, next_defined, next_time);
+    if (status > FMU_WARNING) {
+        return fmu_leave(inst, status);
+    }
+    inst->dirty = 1;
+    if (*next_defined) {
+        fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "%s: t = %.12g, next time event at %.12g",
+                function, inst->s.time, *next_time);
+    } else {
+        *next_time = 0.0;
+    }
+    return status;
+}
+
+FmuStatus fmu_set_time(FmuInstance *inst, double time, const char *function)
+{
+    if (!isfinite(time)) {
+        return fmu_error(inst, "%s: time = %g is not finite", function, time);
+    }
+    if (time < inst->s.start_time - fmu_time_epsilon(inst->s.start_time)) {
+        return fmu_error(inst, "%s: time = %.12g lies before the start time %.12g", function,
+                         time, inst->s.start_time);
+    }
+    inst->s.time = time;
+    inst->dirty = 1;
+    return FMU_OK;
+}
+
+FmuStatus fmu_set_continuous_states(FmuInstance *inst, const double x[], size_t nx,
+                                    const char *function)
+{
+    size_t i;
+    if (!vector_ok(inst, function, x, nx, MODEL_N_STATES, "x[]")) {
+        return FMU_ERROR;
+    }
+    for (i = 0; i < nx; i++) {
+        if (!fmu_real_allowed(inst, &fmu_variable_table[fmu_state_vr[i]], x[i], function)) {
+            return FMU_ERROR;
+        }
+    }
+    for (i = 0; i < nx; i++) {
+        memcpy(fmu_value_address(inst, &fmu_variable_table[fmu_state_vr[i]]), &x[i],
+               sizeof(x[i]));
+    }
+    inst->dirty = 1;
+    return FMU_OK;
+}
+
+FmuStatus fmu_get_derivatives(FmuInstance *inst, double dx[], size_t nx, const char *function)
+{
+    size_t i;
+    if (!vector_ok(inst, function, dx, nx, MODEL_N_STATES, "derivatives[]")) {
+        return FMU_ERROR;
+    }
+    fmu_update_calculated(inst);
+    for (i = 0; i < nx; i++) {
+        dx[i] = real_of(inst, fmu_derivative_vr[i]);
+    }
+    return FMU_OK;
+}
+
+FmuStatus fmu_get_event_indicators(FmuInstance *inst, double indicators[], size_t ni,
+                                   const char *function)
+{
+    if (!vector_ok(inst, function, indicators, ni, MODEL_NUMBER_OF_EVENT_INDICATORS,
+                   "eventIndicators[]")) {
+        return FMU_ERROR;
+    }
+#if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
+    fmu_update_calculated(inst);
+    model_event_indicators(inst, &inst->s.data, indicators);
+#endif
+    return FMU_OK;
+}
+
+FmuStatus fmu_get_continuous_states(FmuInstance *inst, double x[], size_t nx,
+                                    const char *function)
+{
+    size_t i;
+    if (!vector_ok(inst, function, x, nx, MODEL_N_STATES, "x[]")) {
+        return FMU_ERROR;
+    }
+    for (i = 0; i < nx; i++) {
+        x[i] = real_of(inst, fmu_state_vr[i]);
+    }
+    return FMU_OK;
+}
+
+FmuStatus fmu_get_nominals(FmuInstance *inst, double nominals[], size_t nx,
+                           const char *function)
+{
+    size_t i;
+    if (!vector_ok(inst, function, nominals, nx, MODEL_N_STATES, "x_nominal[]")) {
+        return FMU_ERROR;
+    }
+    for (i = 0; i < nx; i++) {
+        nominals[i] = 1.0;
+    }
+    return FMU_OK;
+}
+
+#if MODEL_FMI_VERSION == 2
 fmi2Status fmi2EnterEventMode(fmi2Component c)
 {
     FmuInstance *inst = fmu_enter(c, MASK_EnterEventMode, "fmi2EnterEventMode");
@@ -42,7 +151,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c)
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
 {
-    fmi2Status status;
+    FmuStatus status;
     int next_defined = 0;
     double next_time = 0.0;
     FmuInstance *inst = fmu_enter(c, MASK_NewDiscreteStates, "fmi2NewDiscreteStates");
@@ -50,26 +159,19 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         return fmi2Error;
     }
     if (eventInfo == NULL) {
-        return fmu_error(inst, "fmi2NewDiscreteStates: eventInfo is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2NewDiscreteStates: eventInfo is NULL");
     }
-    fmu_update_calculated(inst);
-    status = model_event_update(inst, &inst->s.data, inst->s.time, &next_defined, &next_time);
-    if (status > fmi2Warning) {
-        return fmu_leave(inst, status);
+    status = fmu_event_update(inst, &next_defined, &next_time, "fmi2NewDiscreteStates");
+    if (status > FMU_WARNING) {
+        return (fmi2Status)status;
     }
-    inst->dirty = 1;
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     eventInfo->valuesOfContinuousStatesChanged = fmi2False;
     eventInfo->nextEventTimeDefined = next_defined ? fmi2True : fmi2False;
-    eventInfo->nextEventTime = next_defined ? next_time : 0.0;
-    if (next_defined) {
-        fmu_log(inst, fmi2OK, FMU_LOG_EVENTS,
-                "fmi2NewDiscreteStates: t = %.12g, next time event at %.12g", inst->s.time,
-                next_time);
-    }
-    return status;
+    eventInfo->nextEventTime = next_time;
+    return (fmi2Status)status;
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
@@ -92,8 +194,8 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
         return fmi2Error;
     }
     if (enterEventMode == NULL || terminateSimulation == NULL) {
-        return fmu_error(inst, "fmi2CompletedIntegratorStep: enterEventMode or "
-                               "terminateSimulation is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2CompletedIntegratorStep: enterEventMode or "
+                                           "terminateSimulation is NULL");
     }
     *enterEventMode = fmi2False; /* no step events */
     *terminateSimulation = fmi2False;
@@ -103,93 +205,47 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time)
 {
     FmuInstance *inst = fmu_enter(c, MASK_SetTime, "fmi2SetTime");
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    if (!isfinite(time)) {
-        return fmu_error(inst, "fmi2SetTime: time = %g is not finite", time);
-    }
-    if (time < inst->s.start_time - fmu_time_epsilon(inst->s.start_time)) {
-        return fmu_error(inst, "fmi2SetTime: time = %.12g lies before the start time %.12g",
-                         time, inst->s.start_time);
-    }
-    inst->s.time = time;
-    inst->dirty = 1;
-    return fmi2OK;
+    return inst == NULL ? fmi2Error : (fmi2Status)fmu_set_time(inst, time, "fmi2SetTime");
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx)
 {
-    size_t i;
     FmuInstance *inst = fmu_enter(c, MASK_SetContinuousStates, "fmi2SetContinuousStates");
-    if (inst == NULL ||
-        !vector_ok(inst, "fmi2SetContinuousStates", x, nx, MODEL_N_STATES, "x[]")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nx; i++) {
-        if (!fmu_real_allowed(inst, &fmu_variable_table[fmu_state_vr[i]], x[i],
-                              "fmi2SetContinuousStates")) {
-            return fmi2Error;
-        }
-    }
-    for (i = 0; i < nx; i++) {
-        memcpy(fmu_value_address(inst, &fmu_variable_table[fmu_state_vr[i]]), &x[i],
-               sizeof(x[i]));
-    }
-    inst->dirty = 1;
-    return fmi2OK;
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_set_continuous_states(inst, x, nx,
+                                                                "fmi2SetContinuousStates");
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx)
 {
-    size_t i;
     FmuInstance *inst = fmu_enter(c, MASK_GetDerivatives, "fmi2GetDerivatives");
-    if (inst == NULL ||
-        !vector_ok(inst, "fmi2GetDerivatives", derivatives, nx, MODEL_N_STATES, "derivatives[]")) {
-        return fmi2Error;
-    }
-    fmu_update_calculated(inst);
-    for (i = 0; i < nx; i++) {
-        derivatives[i] = real_of(inst, fmu_derivative_vr[i]);
-    }
-    return fmi2OK;
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_get_derivatives(inst, derivatives, nx,
+                                                          "fmi2GetDerivatives");
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetEventIndicators, "fmi2GetEventIndicators");
-    if (inst == NULL ||
-        !vector_ok(inst, "fmi2GetEventIndicators", eventIndicators, ni, 0, "eventIndicators[]")) {
-        return fmi2Error;
-    }
-    return fmi2OK;
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_get_event_indicators(inst, eventIndicators, ni,
+                                                               "fmi2GetEventIndicators");
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
 {
-    size_t i;
     FmuInstance *inst = fmu_enter(c, MASK_GetContinuousStates, "fmi2GetContinuousStates");
-    if (inst == NULL ||
-        !vector_ok(inst, "fmi2GetContinuousStates", x, nx, MODEL_N_STATES, "x[]")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nx; i++) {
-        x[i] = real_of(inst, fmu_state_vr[i]);
-    }
-    return fmi2OK;
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_get_continuous_states(inst, x, nx,
+                                                                "fmi2GetContinuousStates");
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx)
 {
-    size_t i;
     FmuInstance *inst =
         fmu_enter(c, MASK_GetNominalsOfContinuousStates, "fmi2GetNominalsOfContinuousStates");
-    if (inst == NULL || !vector_ok(inst, "fmi2GetNominalsOfContinuousStates", x_nominal, nx,
-                                   MODEL_N_STATES, "x_nominal[]")) {
-        return fmi2Error;
-    }
-    for (i = 0; i < nx; i++) {
-        x_nominal[i] = 1.0;
-    }
-    return fmi2OK;
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_get_nominals(inst, x_nominal, nx,
+                                                       "fmi2GetNominalsOfContinuousStates");
 }
+#endif

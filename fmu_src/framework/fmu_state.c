@@ -1,4 +1,5 @@
-/* fmi2Get/Set/FreeFMUstate and (de)serialisation with a format/identity/size check. */
+/* FMU states: get/set/free and (de)serialisation with a format/identity/size check (the
+   shared logic, then the fmi2 entry points). */
 #include <math.h>
 #include <string.h>
 
@@ -31,7 +32,7 @@ static unsigned int guid_hash(void)
     return h;
 }
 
-static FmuStateBlob *blob_of(FmuInstance *inst, fmi2FMUstate state, const char *function)
+static FmuStateBlob *blob_of(FmuInstance *inst, void *state, const char *function)
 {
     FmuStateBlob *blob = (FmuStateBlob *)state;
     if (blob == NULL) {
@@ -39,8 +40,8 @@ static FmuStateBlob *blob_of(FmuInstance *inst, fmi2FMUstate state, const char *
         return NULL;
     }
     if (blob->magic != FMU_STATE_MAGIC) {
-        fmu_error(inst, "%s: FMUstate was not made by fmi2GetFMUstate of %s", function,
-                  MODEL_IDENTIFIER_STRING);
+        fmu_error(inst, "%s: FMUstate was not made by " FMU_PREFIX "GetFMUstate of %s",
+                  function, MODEL_IDENTIFIER_STRING);
         return NULL;
     }
     return blob;
@@ -58,113 +59,90 @@ static FmuStateBlob *new_blob(FmuInstance *inst, const char *function)
     return blob;
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+FmuStatus fmu_get_state(FmuInstance *inst, void **state, const char *function)
 {
     FmuStateBlob *blob;
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2GetFMUstate");
-    if (inst == NULL) {
-        return fmi2Error;
+    if (state == NULL) {
+        return fmu_error(inst, "%s: FMUstate is NULL", function);
     }
-    if (FMUstate == NULL) {
-        return fmu_error(inst, "fmi2GetFMUstate: FMUstate is NULL");
-    }
-    if (*FMUstate != NULL) {
-        blob = blob_of(inst, *FMUstate, "fmi2GetFMUstate");
+    if (*state != NULL) {
+        blob = blob_of(inst, *state, function);
     } else {
-        blob = new_blob(inst, "fmi2GetFMUstate");
+        blob = new_blob(inst, function);
     }
     if (blob == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
     blob->snapshot = inst->s;
-    *FMUstate = blob;
-    return fmi2OK;
+    *state = blob;
+    return FMU_OK;
 }
 
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+FmuStatus fmu_set_state(FmuInstance *inst, void *state, const char *function)
 {
-    FmuStateBlob *blob;
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SetFMUstate");
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    blob = blob_of(inst, FMUstate, "fmi2SetFMUstate");
+    FmuStateBlob *blob = blob_of(inst, state, function);
     if (blob == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
     if (!fmu_state_fits_interface(inst, blob->snapshot.state)) {
-        return fmu_error(inst, "fmi2SetFMUstate: the state was taken in %s, a state of the "
-                               "other interface (%s instance)",
-                         fmu_state_name(blob->snapshot.state),
+        return fmu_error(inst, "%s: the state was taken in %s, a state of the other interface "
+                               "(%s instance)", function, fmu_state_name(blob->snapshot.state),
                          inst->model_exchange ? "a model-exchange" : "a co-simulation");
     }
     inst->s = blob->snapshot;
     inst->dirty = 1;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+FmuStatus fmu_free_state(FmuInstance *inst, void **state, const char *function)
 {
     FmuStateBlob *blob;
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2FreeFMUstate");
-    if (inst == NULL) {
-        return fmi2Error;
+    if (state == NULL || *state == NULL) {
+        return FMU_OK;
     }
-    if (FMUstate == NULL || *FMUstate == NULL) {
-        return fmi2OK;
-    }
-    blob = blob_of(inst, *FMUstate, "fmi2FreeFMUstate");
+    blob = blob_of(inst, *state, function);
     if (blob == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
     blob->magic = 0;
     inst->release(blob);
-    *FMUstate = NULL;
-    return fmi2OK;
+    *state = NULL;
+    return FMU_OK;
 }
 
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+FmuStatus fmu_serialized_state_size(FmuInstance *inst, void *state, size_t *size,
+                                    const char *function)
 {
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SerializedFMUstateSize");
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    if (blob_of(inst, FMUstate, "fmi2SerializedFMUstateSize") == NULL) {
-        return fmi2Error;
+    if (blob_of(inst, state, function) == NULL) {
+        return FMU_ERROR;
     }
     if (size == NULL) {
-        return fmu_error(inst, "fmi2SerializedFMUstateSize: size is NULL");
+        return fmu_error(inst, "%s: size is NULL", function);
     }
     *size = sizeof(SerialHeader) + sizeof(FmuSnapshot);
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
-                                 fmi2Byte serializedState[], size_t size)
+FmuStatus fmu_serialize_state(FmuInstance *inst, void *state, unsigned char serialized[],
+                              size_t size, const char *function)
 {
     SerialHeader header;
-    FmuStateBlob *blob;
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SerializeFMUstate");
     const size_t needed = sizeof(SerialHeader) + sizeof(FmuSnapshot);
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    blob = blob_of(inst, FMUstate, "fmi2SerializeFMUstate");
+    FmuStateBlob *blob = blob_of(inst, state, function);
     if (blob == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
-    if (serializedState == NULL || size < needed) {
-        return fmu_error(inst, "fmi2SerializeFMUstate: the buffer must hold %lu bytes, it has %lu",
-                         (unsigned long)needed,
-                         serializedState == NULL ? 0ul : (unsigned long)size);
+    if (serialized == NULL || size < needed) {
+        return fmu_error(inst, "%s: the buffer must hold %lu bytes, it has %lu", function,
+                         (unsigned long)needed, serialized == NULL ? 0ul : (unsigned long)size);
     }
     memcpy(header.tag, "FMUS", 4);
     header.format_version = SERIAL_FORMAT_VERSION;
     header.guid_hash = guid_hash();
     header.payload_size = (unsigned int)sizeof(FmuSnapshot);
-    memcpy(serializedState, &header, sizeof(header));
-    memcpy(serializedState + sizeof(header), &blob->snapshot, sizeof(FmuSnapshot));
-    return fmi2OK;
+    memcpy(serialized, &header, sizeof(header));
+    memcpy(serialized + sizeof(header), &blob->snapshot, sizeof(FmuSnapshot));
+    return FMU_OK;
 }
 
 static int snapshot_plausible(const FmuSnapshot *s)
@@ -186,46 +164,93 @@ static int snapshot_plausible(const FmuSnapshot *s)
            isfinite(s->tolerance) && s->tolerance > 0.0;
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
-                                   size_t size, fmi2FMUstate *FMUstate)
+FmuStatus fmu_deserialize_state(FmuInstance *inst, const unsigned char serialized[],
+                                size_t size, void **state, const char *function)
 {
     SerialHeader header;
     FmuSnapshot snapshot;
     FmuStateBlob *blob;
-    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2DeSerializeFMUstate");
     const size_t needed = sizeof(SerialHeader) + sizeof(FmuSnapshot);
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    if (serializedState == NULL || FMUstate == NULL) {
-        return fmu_error(inst, "fmi2DeSerializeFMUstate: serializedState or FMUstate is NULL");
+    if (serialized == NULL || state == NULL) {
+        return fmu_error(inst, "%s: serializedState or FMUstate is NULL", function);
     }
     if (size != needed) {
-        return fmu_error(inst, "fmi2DeSerializeFMUstate: %lu bytes given, a serialised state of "
-                               "this FMU has %lu", (unsigned long)size, (unsigned long)needed);
+        return fmu_error(inst, "%s: %lu bytes given, a serialised state of this FMU has %lu",
+                         function, (unsigned long)size, (unsigned long)needed);
     }
-    memcpy(&header, serializedState, sizeof(header));
+    memcpy(&header, serialized, sizeof(header));
     if (memcmp(header.tag, "FMUS", 4) != 0 || header.format_version != SERIAL_FORMAT_VERSION) {
-        return fmu_error(inst, "fmi2DeSerializeFMUstate: not a serialised state of format "
-                               "version %u", SERIAL_FORMAT_VERSION);
+        return fmu_error(inst, "%s: not a serialised state of format version %u", function,
+                         SERIAL_FORMAT_VERSION);
     }
     if (header.guid_hash != guid_hash() || header.payload_size != sizeof(FmuSnapshot)) {
-        return fmu_error(inst, "fmi2DeSerializeFMUstate: the state was serialised by another "
-                               "FMU or build (GUID or size differ from %s)", MODEL_GUID);
+        return fmu_error(inst, "%s: the state was serialised by another FMU or build (GUID or "
+                               "size differ from %s)", function, MODEL_GUID);
     }
-    memcpy(&snapshot, serializedState + sizeof(header), sizeof(snapshot));
+    memcpy(&snapshot, serialized + sizeof(header), sizeof(snapshot));
     if (!snapshot_plausible(&snapshot)) {
-        return fmu_error(inst, "fmi2DeSerializeFMUstate: the serialised state is corrupt");
+        return fmu_error(inst, "%s: the serialised state is corrupt", function);
     }
-    if (*FMUstate != NULL) {
-        blob = blob_of(inst, *FMUstate, "fmi2DeSerializeFMUstate");
+    if (*state != NULL) {
+        blob = blob_of(inst, *state, function);
     } else {
-        blob = new_blob(inst, "fmi2DeSerializeFMUstate");
+        blob = new_blob(inst, function);
     }
     if (blob == NULL) {
-        return fmi2Error;
+        return FMU_ERROR;
     }
     blob->snapshot = snapshot;
-    *FMUstate = blob;
-    return fmi2OK;
+    *state = blob;
+    return FMU_OK;
 }
+
+#if MODEL_FMI_VERSION == 2
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2GetFMUstate");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_get_state(inst, FMUstate, "fmi2GetFMUstate");
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SetFMUstate");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_set_state(inst, FMUstate, "fmi2SetFMUstate");
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2FreeFMUstate");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_free_state(inst, FMUstate, "fmi2FreeFMUstate");
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SerializedFMUstateSize");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_serialized_state_size(inst, FMUstate, size,
+                                                                "fmi2SerializedFMUstateSize");
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
+                                 fmi2Byte serializedState[], size_t size)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2SerializeFMUstate");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_serialize_state(inst, FMUstate,
+                                                          (unsigned char *)serializedState, size,
+                                                          "fmi2SerializeFMUstate");
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
+                                   size_t size, fmi2FMUstate *FMUstate)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_FMUstate, "fmi2DeSerializeFMUstate");
+    return inst == NULL ? fmi2Error
+                        : (fmi2Status)fmu_deserialize_state(
+                              inst, (const unsigned char *)serializedState, size, FMUstate,
+                              "fmi2DeSerializeFMUstate");
+}
+#endif

@@ -1,38 +1,31 @@
-/* Co-simulation stepping and status queries; unsupported features answer with an error. */
+/* Co-simulation stepping (shared) and the fmi2 status queries; unsupported features answer
+   with an error. */
 #include <math.h>
 
 #include "fmu_internal.h"
 
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+FmuStatus fmu_do_step(FmuInstance *inst, double t, double h, const char *function)
 {
-    fmi2Status status;
-    double t = currentCommunicationPoint;
-    double h = communicationStepSize;
-    FmuInstance *inst = fmu_enter(c, MASK_DoStep, "fmi2DoStep");
-    (void)noSetFMUStatePriorToCurrentPoint;
-    if (inst == NULL) {
-        return fmi2Error;
-    }
+    FmuStatus status;
     if (!isfinite(t) || !isfinite(h) || !(h > 0.0)) {
-        return fmu_error(inst, "fmi2DoStep: communication point %g and step size %g must be "
-                               "finite and the step size > 0", t, h);
+        return fmu_error(inst, "%s: communication point %g and step size %g must be finite and "
+                               "the step size > 0", function, t, h);
     }
     if (fabs(t - inst->s.time) > fmu_time_epsilon(inst->s.time)) {
-        return fmu_error(inst, "fmi2DoStep: communication point %.12g does not match the FMU's "
-                               "time %.12g", t, inst->s.time);
+        return fmu_error(inst, "%s: communication point %.12g does not match the FMU's time "
+                               "%.12g", function, t, inst->s.time);
     }
     if (inst->s.stop_time_defined && t + h > inst->s.stop_time + fmu_time_epsilon(t)) {
-        return fmu_error(inst, "fmi2DoStep: the step to %.12g goes beyond the stop time %.12g",
+        return fmu_error(inst, "%s: the step to %.12g goes beyond the stop time %.12g", function,
                          t + h, inst->s.stop_time);
     }
     inst->backup = inst->s.data;
     status = model_do_step(inst, &inst->s.data, t, h);
-    if (status > fmi2Warning) {
+    if (status > FMU_WARNING) {
         inst->s.data = inst->backup;
-        if (status == fmi2Discard) {
+        if (status == FMU_DISCARD) {
             inst->s.state = FMU_STATE_STEP_FAILED;
-            return fmi2Discard;
+            return FMU_DISCARD;
         }
         return fmu_leave(inst, status);
     }
@@ -46,13 +39,26 @@ void fmu_request_termination(FmuInstance *inst)
     inst->s.terminate_requested = 1;
 }
 
+#if MODEL_FMI_VERSION == 2
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    FmuInstance *inst = fmu_enter(c, MASK_DoStep, "fmi2DoStep");
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    return (fmi2Status)fmu_do_step(inst, currentCommunicationPoint, communicationStepSize,
+                                   "fmi2DoStep");
+}
+
 fmi2Status fmi2CancelStep(fmi2Component c)
 {
     FmuInstance *inst = (FmuInstance *)c;
     if (inst == NULL || inst->magic != FMU_INSTANCE_MAGIC) {
         return fmi2Error;
     }
-    return fmu_error(inst, "fmi2CancelStep: steps run synchronously, there is none to cancel");
+    return (fmi2Status)fmu_error(inst, "fmi2CancelStep: steps run synchronously, there is none to cancel");
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
@@ -70,7 +76,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
     if (nvr == 0) {
         return fmi2OK;
     }
-    return fmu_error(inst, "fmi2SetRealInputDerivatives: not supported "
+    return (fmi2Status)fmu_error(inst, "fmi2SetRealInputDerivatives: not supported "
                            "(canInterpolateInputs=\"false\"; inputs are held over a step)");
 }
 
@@ -88,7 +94,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     if (nvr == 0) {
         return fmi2OK;
     }
-    return fmu_error(inst, "fmi2GetRealOutputDerivatives: not supported "
+    return (fmi2Status)fmu_error(inst, "fmi2GetRealOutputDerivatives: not supported "
                            "(maxOutputDerivativeOrder=\"0\")");
 }
 
@@ -96,7 +102,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetStatus");
     if (inst == NULL || value == NULL) {
-        return fmu_error(inst, "fmi2GetStatus: value is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2GetStatus: value is NULL");
     }
     if (s == fmi2DoStepStatus) {
         *value = inst->s.state == FMU_STATE_STEP_FAILED ? fmi2Discard : fmi2OK;
@@ -109,7 +115,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetRealStatus");
     if (inst == NULL || value == NULL) {
-        return fmu_error(inst, "fmi2GetRealStatus: value is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2GetRealStatus: value is NULL");
     }
     if (s == fmi2LastSuccessfulTime) {
         *value = inst->s.time;
@@ -123,7 +129,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
     FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetIntegerStatus");
     (void)s;
     if (inst == NULL || value == NULL) {
-        return fmu_error(inst, "fmi2GetIntegerStatus: value is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2GetIntegerStatus: value is NULL");
     }
     return fmi2Discard;
 }
@@ -132,7 +138,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 {
     FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetBooleanStatus");
     if (inst == NULL || value == NULL) {
-        return fmu_error(inst, "fmi2GetBooleanStatus: value is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2GetBooleanStatus: value is NULL");
     }
     if (s == fmi2Terminated) {
         *value = inst->s.terminate_requested ? fmi2True : fmi2False;
@@ -146,7 +152,8 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     FmuInstance *inst = fmu_enter(c, MASK_GetStatus, "fmi2GetStringStatus");
     (void)s;
     if (inst == NULL || value == NULL) {
-        return fmu_error(inst, "fmi2GetStringStatus: value is NULL");
+        return (fmi2Status)fmu_error(inst, "fmi2GetStringStatus: value is NULL");
     }
     return fmi2Discard;
 }
+#endif

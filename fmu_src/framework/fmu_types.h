@@ -4,23 +4,26 @@
 
 #include <stddef.h>
 
-#include "fmi2Functions.h"
+/* The model API's own names for statuses and value types, free of an FMI version: each FMI
+   layer (fmi2 in fmu_*.c, fmi3 in fmi3_*.c) maps them to its version's. The statuses have
+   the numbers of fmi2Status and fmi3Status (fmi3 has no pending). The stored Integer and
+   Boolean values are C ints in both versions (fmi2Integer, fmi3Int32; fmi2Boolean; the fmi3
+   layer converts fmi3Boolean, a bool). */
+typedef enum {
+    FMU_OK = 0,
+    FMU_WARNING = 1,
+    FMU_DISCARD = 2,
+    FMU_ERROR = 3,
+    FMU_FATAL = 4,
+    FMU_PENDING = 5
+} FmuStatus;
 
-/* The model API's own names for statuses and value types, free of an FMI version (the
-   framework maps them to each version's); for now aliases of the FMI 2.0 ones. */
-typedef fmi2Status FmuStatus;
-#define FMU_OK fmi2OK
-#define FMU_WARNING fmi2Warning
-#define FMU_DISCARD fmi2Discard
-#define FMU_ERROR fmi2Error
-#define FMU_FATAL fmi2Fatal
-#define FMU_PENDING fmi2Pending
-typedef fmi2ValueReference FmuValueReference;
-typedef fmi2Real FmuReal;
-typedef fmi2Integer FmuInteger;
-typedef fmi2Boolean FmuBoolean;
-#define FMU_TRUE fmi2True
-#define FMU_FALSE fmi2False
+typedef unsigned int FmuValueReference;
+typedef double FmuReal;
+typedef int FmuInteger;
+typedef int FmuBoolean;
+#define FMU_TRUE 1
+#define FMU_FALSE 0
 
 typedef enum { FMU_REAL, FMU_INTEGER, FMU_BOOLEAN } FmuType;
 

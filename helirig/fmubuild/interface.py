@@ -128,6 +128,7 @@ class Variable:
     depends_on: tuple[str, ...]
     value_reference: int
     derivative_of: str | None = None   # der(x) variables: the name of the state x
+    items: tuple[str, ...] = ()        # FMI 3.0: an Integer's enumeration items (value = index)
 
     @property
     def c_name(self) -> str:
@@ -136,7 +137,7 @@ class Variable:
 
     @property
     def c_type(self) -> str:
-        return {"Real": "fmi2Real", "Integer": "fmi2Integer", "Boolean": "fmi2Boolean"}[self.type]
+        return {"Real": "FmuReal", "Integer": "FmuInteger", "Boolean": "FmuBoolean"}[self.type]
 
 
 @dataclass(frozen=True)
@@ -178,10 +179,19 @@ class ModelInterface:
                 return v
         raise KeyError(name)
 
+    sha256_fmi3: str = field(default="", repr=False)  # of the whole table
+
     @property
     def guid(self) -> str:
-        """Deterministic GUID: it changes exactly when the interface table changes."""
+        """Deterministic GUID: it changes exactly when the interface table changes (apart from
+        the FMI 3.0-only `items` lines, which the FMI 2.0 FMU does not use)."""
         return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"helicopter-fmu:{self.sha256}")) + "}"
+
+    @property
+    def instantiation_token(self) -> str:
+        """The FMI 3.0 FMU's instantiationToken: like the GUID, from the whole table."""
+        digest = self.sha256_fmi3 or self.sha256
+        return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"helicopter-fmu:fmi3:{digest}")) + "}"
 
 
 def _fail(path: Path, where: str, message: str) -> InterfaceError:
@@ -191,7 +201,7 @@ def _fail(path: Path, where: str, message: str) -> InterfaceError:
 def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str]) -> Variable:
     where = f"variable {index} ({raw.get('name', '?')!s})"
     allowed = {"name", "type", "causality", "variability", "initial", "start", "unit",
-               "description", "check", "min", "max", "depends_on"}
+               "description", "check", "min", "max", "depends_on", "items"}
     unknown = sorted(set(raw) - allowed)
     if unknown:
         raise _fail(path, where, f"unknown key(s) {unknown}; allowed: {sorted(allowed)}")
@@ -256,11 +266,21 @@ def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str]) -> V
         raise _fail(path, where, "`depends_on` must be a list of input names")
     if depends_on and causality != "output":
         raise _fail(path, where, "only outputs declare `depends_on`")
+    items = raw.get("items", [])
+    if items:
+        if vtype != "Integer" or not isinstance(items, list) \
+                or not all(isinstance(i, str) and _IDENT.match(i) for i in items):
+            raise _fail(path, where, "`items` (FMI 3.0 enumeration items, value = position) "
+                                     "must be a list of identifiers on an Integer variable")
+        if bounds["min"] != 0.0 or bounds["max"] != float(len(items) - 1):
+            raise _fail(path, where, f"`items` has {len(items)} entries: `min` must be 0 and "
+                                     f"`max` {len(items) - 1}")
     return Variable(name=name, type=vtype, causality=causality, variability=variability,
                     initial=initial, start=start, unit=unit,
                     description=" ".join(description.split()),
                     check=check, min=bounds["min"], max=bounds["max"],
-                    depends_on=tuple(depends_on), value_reference=index)
+                    depends_on=tuple(depends_on), value_reference=index,
+                    items=tuple(items))
 
 
 def _state_derivatives(path: Path, raw: Any, variables: list[Variable]) -> list[Variable]:
@@ -290,6 +310,25 @@ def _state_derivatives(path: Path, raw: Any, variables: list[Variable]) -> list[
     return derivatives
 
 
+# FMI 3.0-only keys: one line each, left out of the FMI 2.0 GUID's hash so that adding them
+# leaves the FMI 2.0 FMU unchanged.
+_FMI3_ONLY_LINE = re.compile(rb"^items[ \t]*=[^\n]*\n", re.MULTILINE)
+
+
+def _fmi2_bytes(path: Path, data: bytes, doc: dict[str, Any]) -> bytes:
+    """The table without its FMI 3.0-only lines (checked to be exactly those keys)."""
+    stripped = _FMI3_ONLY_LINE.sub(b"", data)
+    expected = {**doc, "variables": [{k: v for k, v in raw.items() if k != "items"}
+                                     for raw in doc.get("variables", [])]}
+    try:
+        same = tomllib.loads(stripped.decode("utf-8")) == expected
+    except tomllib.TOMLDecodeError:
+        same = False
+    if not same:
+        raise _fail(path, "items", "write each `items = [...]` on one line of its own")
+    return stripped
+
+
 def load_interface(path: Path) -> ModelInterface:
     """Read and check one interface table; raise InterfaceError naming file and place."""
     data = path.read_bytes()
@@ -297,6 +336,7 @@ def load_interface(path: Path) -> ModelInterface:
         doc = tomllib.loads(data.decode("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise InterfaceError(f"{path}: {exc}") from None
+    fmi2_data = _fmi2_bytes(path, data, doc)
     tables = {"model", "default_experiment", "variables", "build", "model_exchange",
               "capabilities"}
     extra = sorted(set(doc) - tables)
@@ -358,7 +398,8 @@ def load_interface(path: Path) -> ModelInterface:
     return ModelInterface(name=name, description=summary,
                           version=str(model.get("version", "1.0.0")), experiment=experiment,
                           variables=(*variables, *derivatives), source=path,
-                          sha256=hashlib.sha256(data).hexdigest(),
+                          sha256=hashlib.sha256(fmi2_data).hexdigest(),
+                          sha256_fmi3=hashlib.sha256(data).hexdigest(),
                           states=tuple(v.derivative_of for v in derivatives
                                        if v.derivative_of is not None),
                           dependencies=dependencies if derivatives else None,

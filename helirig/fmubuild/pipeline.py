@@ -65,20 +65,26 @@ def load_dependencies(iface: ModelInterface,
     return {k: doc.get(k, {}) for k in ("continuous", "initial")}, str(path)
 
 
+FMI3_LAYER = "fmi3_"   # the framework's files of the FMI 3.0 layer (fmi3_*.c, fmi3_*.h)
+
+
 def stage_sources(iface: ModelInterface, sources: Path,
-                  source_dir: Path = SOURCE_DIR) -> list[str]:
-    """Copy the FMU's C sources flat into sources/ with the generated variable files;
-    return the names of the .c files (the modelDescription's <SourceFiles>)."""
+                  source_dir: Path = SOURCE_DIR, fmi_version: int = 2) -> list[str]:
+    """Copy the FMU's C sources flat into sources/ with the generated variable files (for
+    FMI 2.0 without the framework's FMI 3.0 layer); return the names of the .c files (the
+    modelDescription's <SourceFiles>, FMI 3.0's buildDescription.xml)."""
     sources.mkdir(parents=True, exist_ok=True)
     seen: dict[str, Path] = {}
     for folder in _components(iface, source_dir):
         for path in sorted(folder.glob("*.[ch]")):
+            if fmi_version == 2 and path.name.startswith(FMI3_LAYER):
+                continue
             if path.name in seen:
                 raise BuildError(f"{path} and {seen[path.name]} have the same name; the source "
                                  f"FMU keeps its files in one folder, so rename one")
             seen[path.name] = path
             shutil.copyfile(path, sources / path.name)
-    (sources / "fmu_variables.h").write_text(c_header(iface), encoding="utf-8")
+    (sources / "fmu_variables.h").write_text(c_header(iface, fmi_version), encoding="utf-8")
     (sources / "fmu_variables.c").write_text(c_source(iface), encoding="utf-8")
     return sorted(p.name for p in sources.glob("*.c"))
 
