@@ -16,7 +16,15 @@
 
 #include "fmu_variables.h"
 #if MODEL_FMI_VERSION == 3
+/* fmi3FunctionTypes.h declares its preemption callbacks without a prototype, "()" */
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstrict-prototypes"
+#endif
 #include "fmi3Functions.h"
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
 #else
 #include "fmi2Functions.h"
 #endif

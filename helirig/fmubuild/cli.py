@@ -18,11 +18,15 @@ DOCS = ROOT / "docs" / "interfaces.md"
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="build_fmu.py",
-        description="Generate, compile and pack the project's FMI 2.0 co-simulation FMUs.")
+        description="Generate, compile and pack the project's FMUs (FMI 2.0 in DIR, FMI 3.0 "
+                    "in DIR/fmi3; Model Exchange and Co-Simulation in one binary).")
     parser.add_argument("names", nargs="*", metavar="NAME",
                         help=f"FMUs to build (default: all of {', '.join(available_models())})")
     parser.add_argument("--out", type=Path, default=ROOT / "build",
                         help="folder for the .fmu files (default: build/)")
+    parser.add_argument("--fmi", choices=("2", "3", "all"), default="all",
+                        help="FMI version(s) to build (default: all: FMI 2.0 FMUs in DIR, "
+                             "FMI 3.0 ones in DIR/fmi3)")
     parser.add_argument("--docs", action="store_true",
                         help="also write docs/interfaces.md from the interface tables")
     parser.add_argument("--check-generated", action="store_true",
@@ -53,11 +57,13 @@ def main(argv: list[str]) -> int:
             interfaces = [load_interface(INTERFACE_DIR / f"{n}.toml") for n in available_models()]
             DOCS.write_text(interface_markdown(interfaces), encoding="utf-8")
             print(f"wrote {DOCS.relative_to(ROOT)}")
-        for name in names:
-            result = build_fmu(name, args.out.resolve())
-            print(f"built {result.fmu} ({', '.join(result.platforms)} + sources)")
-            for line in result.skipped:
-                print(f"  not built for {line}")
+        versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+        for version in versions:
+            for name in names:
+                result = build_fmu(name, args.out.resolve(), fmi_version=version)
+                print(f"built {result.fmu} ({', '.join(result.platforms)} + sources)")
+                for line in result.skipped:
+                    print(f"  not built for {line}")
     except (BuildError, InterfaceError) as exc:
         print(f"build_fmu.py: {exc}", file=sys.stderr)
         return 2

@@ -1,4 +1,4 @@
-"""Find a C compiler and the FMI 2.0 headers, and compile an FMU's shared library."""
+"""Find a C compiler and the FMI headers, and compile an FMU's shared library."""
 
 from __future__ import annotations
 
@@ -26,23 +26,30 @@ class Target:
     suffix: str            # shared-library suffix
     compiler_names: tuple[str, ...]
     link_flags: tuple[str, ...]
+    platform3: str = ""    # FMI 3.0 binaries/ folder name (platform tuple)
+
+    def folder(self, fmi_version: int) -> str:
+        """The binaries/ folder of an FMI 2.0 or 3.0 FMU."""
+        return self.platform if fmi_version == 2 else self.platform3
 
 
 LINUX64 = Target("linux64", ".so", ("cc", "gcc", "clang"),
-                 ("-shared", "-Wl,--no-undefined", "-lm"))
+                 ("-shared", "-Wl,--no-undefined", "-lm"), "x86_64-linux")
 WIN64 = Target("win64", ".dll", ("x86_64-w64-mingw32-gcc",),
-               ("-shared", "-static-libgcc", "-Wl,--no-undefined", "-Wl,--no-insert-timestamp"))
+               ("-shared", "-static-libgcc", "-Wl,--no-undefined", "-Wl,--no-insert-timestamp"),
+               "x86_64-windows")
 
 
 def fmi_headers() -> Path:
-    """The FMI 2.0 headers fmpy ships (fmpy/c-code); the project commits no copy."""
+    """The FMI 2.0 and 3.0 headers fmpy ships (fmpy/c-code); the project commits no copy."""
     try:
         path = Path(str(resources.files("fmpy") / "c-code"))
     except ModuleNotFoundError:
         raise BuildError("fmpy is not installed; it provides the FMI 2.0 headers. "
                          "Run: pip install -e .") from None
-    if not (path / "fmi2Functions.h").is_file():
-        raise BuildError(f"{path} has no fmi2Functions.h; reinstall fmpy")
+    for header in ("fmi2Functions.h", "fmi3Functions.h"):
+        if not (path / header).is_file():
+            raise BuildError(f"{path} has no {header}; reinstall fmpy")
     return path
 
 

@@ -208,6 +208,8 @@ def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str]) -> V
     name = raw.get("name")
     if not isinstance(name, str) or not _IDENT.match(name):
         raise _fail(path, where, "`name` must be a C identifier (letters, digits, _)")
+    if name == "time":
+        raise _fail(path, where, "`time` is the FMI 3.0 FMU's independent variable")
     if name.startswith(_RESERVED_PREFIXES):
         raise _fail(path, where, f"names may not start with {_RESERVED_PREFIXES}")
     if name in names:

@@ -20,9 +20,11 @@ from helirig.fmubuild.compiler import (
 )
 from helirig.fmubuild.interface import InterfaceError, ModelInterface, load_interface
 from helirig.fmubuild.model_description import Dependencies, model_description_xml
+from helirig.fmubuild.model_description3 import build_description_xml, model_description3_xml
 from helirig.fmubuild.package import pack
 
 INTERFACE_DIR = ROOT / "modelDescription"
+FMI3_SUBDIR = "fmi3"   # the FMI 3.0 FMUs go to <out>/fmi3/
 SOURCE_DIR = ROOT / "fmu_src"
 FRAMEWORK = "framework"
 
@@ -85,23 +87,30 @@ def stage_sources(iface: ModelInterface, sources: Path,
             seen[path.name] = path
             shutil.copyfile(path, sources / path.name)
     (sources / "fmu_variables.h").write_text(c_header(iface, fmi_version), encoding="utf-8")
-    (sources / "fmu_variables.c").write_text(c_source(iface), encoding="utf-8")
+    (sources / "fmu_variables.c").write_text(c_source(iface, fmi_version), encoding="utf-8")
     return sorted(p.name for p in sources.glob("*.c"))
 
 
 def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, WIN64),
               required: tuple[Target, ...] = (LINUX64,), *,
-              interface_dir: Path = INTERFACE_DIR, source_dir: Path = SOURCE_DIR) -> BuildResult:
-    """Build out_dir/<name>.fmu with a binary for every target whose compiler is present
-    (from the project's interface tables and sources, or from copies elsewhere)."""
+              interface_dir: Path = INTERFACE_DIR, source_dir: Path = SOURCE_DIR,
+              fmi_version: int = 2) -> BuildResult:
+    """Build out_dir/<name>.fmu (FMI 2.0) or out_dir/fmi3/<name>.fmu (fmi_version=3) with a
+    binary for every target whose compiler is present (from the project's interface tables
+    and sources, or from copies elsewhere)."""
     iface = load_interface(interface_dir / f"{name}.toml")
-    staging = out_dir / ".staging" / name
+    staging = out_dir / ".staging" / (name if fmi_version == 2 else f"{name}.fmi3")
     if staging.exists():
         shutil.rmtree(staging)
-    source_files = stage_sources(iface, staging / "sources", source_dir)
+    source_files = stage_sources(iface, staging / "sources", source_dir, fmi_version)
     dependencies, where = load_dependencies(iface, source_dir)
-    (staging / "modelDescription.xml").write_bytes(
-        model_description_xml(iface, source_files, dependencies, where))
+    if fmi_version == 2:
+        description = model_description_xml(iface, source_files, dependencies, where)
+    else:
+        description = model_description3_xml(iface, dependencies, where)
+        (staging / "sources" / "buildDescription.xml").write_bytes(
+            build_description_xml(iface, source_files))
+    (staging / "modelDescription.xml").write_bytes(description)
     headers = fmi_headers()
     built: list[str] = []
     skipped: list[str] = []
@@ -112,14 +121,14 @@ def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, 
                 raise BuildError(f"no C compiler for {target.platform} found (looked for "
                                  f"{', '.join(target.compiler_names)} and $CC); install one, "
                                  f"e.g. apt-get install gcc")
-            skipped.append(f"{target.platform}: {target.compiler_names[0]} not found "
-                           f"(Debian: apt-get install gcc-mingw-w64-x86-64)")
+            skipped.append(f"{target.folder(fmi_version)}: {target.compiler_names[0]} not "
+                           f"found (Debian: apt-get install gcc-mingw-w64-x86-64)")
             continue
-        library = staging / "binaries" / target.platform / f"{name}{target.suffix}"
+        library = staging / "binaries" / target.folder(fmi_version) / f"{name}{target.suffix}"
         compile_library(compiler, target, staging / "sources", source_files,
                         [Path("."), headers], library)
-        built.append(target.platform)
-    fmu = out_dir / f"{name}.fmu"
+        built.append(target.folder(fmi_version))
+    fmu = (out_dir if fmi_version == 2 else out_dir / FMI3_SUBDIR) / f"{name}.fmu"
     pack(staging, fmu)
     shutil.rmtree(staging)
     return BuildResult(fmu=fmu, platforms=tuple(built), skipped=tuple(skipped))
