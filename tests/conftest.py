@@ -36,6 +36,15 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def fmus3(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Name -> path of the FMI 3.0 variant of every FMU (x86_64-linux + sources), freshly
+    built from the same interface tables and model code."""
+    out = tmp_path_factory.mktemp("fmus3")
+    return {name: build_fmu(name, out, targets=(LINUX64,), fmi_version=3).fmu
+            for name in available_models()}
+
+
+@pytest.fixture(scope="session")
 def helicopter_fmu(fmus: dict[str, Path]) -> Path:
     return fmus["Helicopter"]
 

@@ -906,8 +906,10 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
 }
 
 /* With eventModeUsed the step ends at the next time event (the sample instant that
-   fmi3UpdateDiscreteStates reported) when earlyReturnAllowed, and asks for event mode there;
-   without, the model samples inside the step as in FMI 2.0. */
+   fmi3UpdateDiscreteStates reported) when earlyReturnAllowed, and asks for event mode there
+   (eventHandlingNeeded; also when the step ends at the event, or, without early return,
+   passed it: the model then sampled inside the step as without event mode); without
+   eventModeUsed, the model samples inside the step as in FMI 2.0. */
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
                       fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint,
@@ -953,10 +955,13 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (status > FMU_WARNING) {
         return fmi3_status(status);
     }
-    if (early) {
-        inst->s.time = event_time; /* exactly the event's time, not t + (event_time - t) */
-        fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "fmi3DoStep: early return at the time event "
-                                              "t = %.12g", event_time);
+    if (event) {
+        /* at the event: exactly its time (an early return's t + (event_time - t), or a
+           communication point within the time resolution of it, may differ in the last
+           bits), so that the sample instants are start + k*Ts exactly */
+        inst->s.time = event_time;
+        fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "fmi3DoStep: %s at the time event t = %.12g",
+                early ? "early return" : "step end", event_time);
     }
     *eventHandlingNeeded = event ? fmi3True : fmi3False;
     *earlyReturn = early ? fmi3True : fmi3False;

@@ -60,12 +60,13 @@ def orchestrate_scenario(case: Case, outputs: Sequence[str], algorithm: Algorith
     }
 
 
-def run_orchestrate(case: Case, outputs: Sequence[str], algorithm: Algorithm, out_dir: Path
-                    ) -> Trajectory:
-    """Run case with orchestrate.run_scenario; its result files go to out_dir."""
+def run_orchestrate(case: Case, outputs: Sequence[str], algorithm: Algorithm, out_dir: Path,
+                    loop: str = "c") -> Trajectory:
+    """Run case with orchestrate.run_scenario (its step loop in C or Python); its result
+    files go to out_dir."""
     scenario = scenario_from_dict(orchestrate_scenario(case, outputs, algorithm, out_dir),
                                   base_dir=out_dir, name="interop")
-    result = run_scenario(scenario, out_dir=out_dir, plot=False)
+    result = run_scenario(scenario, out_dir=out_dir, plot=False, loop=loop)
     if not result.ok:
         raise RuntimeError(f"orchestrate: {result.summary()}")
     data = np.column_stack([result.data["time"], *(result.data[o] for o in outputs)])
