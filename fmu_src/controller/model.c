@@ -183,10 +183,12 @@ FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *nex
                               double *next_time)
 {
     CtrlParams p;
+    LqgParams q;
     CtrlInputs in;
     double u[2];
     const double until = t + fmu_time_epsilon(t);
     params_of(&d->v, &p);
+    lqg_params_of(&d->v, &q);
     inputs_of(&d->v, &in);
     if ((until - inst->s.start_time) / p.Ts - (double)d->next_k > 1e6) {
         fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
@@ -196,7 +198,11 @@ FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *nex
         return FMU_ERROR;
     }
     while (inst->s.start_time + (double)d->next_k * p.Ts <= until) {
-        ctrl_sample(&p, &d->s, &in, u);
+        if (d->v.mode == MODE_LQG) {
+            lqg_sample(&p, &q, &d->q, &in, u);
+        } else {
+            ctrl_sample(&p, &d->s, &in, u);
+        }
         d->v.u1 = u[0];
         d->v.u2 = u[1];
         d->next_k++;

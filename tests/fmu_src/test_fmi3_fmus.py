@@ -523,8 +523,9 @@ def test_sensor_noise_in_event_mode_samples_exactly(fmus3: dict[str, Path]) -> N
         assert (phi, theta, index) == (_sine(t), -_sine(t), k)
 
 
+@pytest.mark.parametrize("mode", [0, 1], ids=["pid", "lqg"])
 def test_controller_in_event_mode_samples_exactly(fmus: dict[str, Path],
-                                                  fmus3: dict[str, Path]) -> None:
+                                                  fmus3: dict[str, Path], mode: int) -> None:
     """Communication step 0.013 s, Ts = 0.01 s: the 3.0 controller in event mode shows after
     the event at t_k the sample of the inputs at t_k; the 2.0 controller stepped with
     h = Ts (communication points on the sample instants) shows the same voltages, bit for
@@ -534,7 +535,8 @@ def test_controller_in_event_mode_samples_exactly(fmus: dict[str, Path],
         "theta_ref": lambda t: -0.3 if t >= 0.2 else 0.0}
     loaded3 = load3(fmus3["Controller"])
     try:
-        events = _event_mode_run(loaded3, inputs, {}, ["u1", "u2"], stop=1.0, step=0.013)
+        events = _event_mode_run(loaded3, inputs, {"mode": mode}, ["u1", "u2"], stop=1.0,
+                                 step=0.013)
     finally:
         loaded3.close()
     md2 = read_model_description(str(fmus["Controller"]))
@@ -547,6 +549,7 @@ def test_controller_in_event_mode_samples_exactly(fmus: dict[str, Path],
     aligned: list[list[float]] = []
     try:
         cs2.setupExperiment(startTime=0.0)
+        cs2.setInteger([vr2["mode"]], [mode])
         cs2.enterInitializationMode()
         for name, f in inputs.items():
             cs2.setReal([vr2[name]], [f(0.0)])
