@@ -70,15 +70,17 @@ def run_example(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> 
     return result.data
 
 
-def assert_clean_under_sanitizers(sources: Path, tmp: Path, seeds: Sequence[str]) -> None:
-    """An FMU's C sources plus tests/c/fmu_driver.c (misuse, corrupt serialised states,
-    200000 random calls per seed) built with ASan + UBSan: every run exits 0, silent."""
+def assert_clean_under_sanitizers(sources: Path, tmp: Path, seeds: Sequence[str],
+                                  driver_source: str = "fmu_driver.c") -> None:
+    """An FMU's C sources plus tests/c/<driver_source> (fmu_driver.c for FMI 2.0,
+    fmu3_driver.c for FMI 3.0: misuse, corrupt serialised states, 200000 random calls per
+    seed) built with ASan + UBSan: every run exits 0, silent."""
     driver = tmp / "driver"
     subprocess.run(["cc", "-std=c99", "-g", "-O1",
                     "-fsanitize=address,undefined,float-cast-overflow",
                     "-fno-sanitize-recover=all", "-fno-omit-frame-pointer",
                     f"-I{sources}", f"-I{fmi_headers()}", *map(str, sorted(sources.glob("*.c"))),
-                    str(ROOT / "tests" / "c" / "fmu_driver.c"), "-o", str(driver), "-lm"],
+                    str(ROOT / "tests" / "c" / driver_source), "-o", str(driver), "-lm"],
                    check=True)
     for seed in seeds:
         run = subprocess.run([str(driver), "200000", seed], capture_output=True, text=True,

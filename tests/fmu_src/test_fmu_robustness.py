@@ -616,3 +616,17 @@ def test_c_is_clean_under_address_and_undefined_behaviour_sanitizers(
                    check=True)
     sources = tmp_path / "sources"
     assert_clean_under_sanitizers(sources, tmp_path, ("1", "2"))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(platform != "linux64" or shutil.which("cc") is None,
+                    reason="needs a Linux C compiler with the sanitizer runtimes")
+@pytest.mark.parametrize("model", MODELS)
+def test_fmi3_layer_is_clean_under_address_and_undefined_behaviour_sanitizers(
+        fmus3: dict[str, Path], model: str, tmp_path: Path) -> None:
+    """The FMI 3.0 FMU's own sources plus tests/c/fmu3_driver.c (normal runs of
+    Co-Simulation without and with event mode and of Model Exchange, misuse, corrupt
+    serialised states, 200000 random calls over three instances) under ASan + UBSan."""
+    subprocess.run(["unzip", "-q", str(fmus3[model]), "sources/*", "-d", str(tmp_path)],
+                   check=True)
+    assert_clean_under_sanitizers(tmp_path / "sources", tmp_path, ("1", "2"), "fmu3_driver.c")
