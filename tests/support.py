@@ -25,11 +25,12 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.logging import addLoggerProxy
 from fmpy.model_description import ModelDescription
 
 from helirig.fmubuild.compiler import fmi_headers
-from helirig.interop.case import Trajectory, mismatches
+from helirig.interop.case import Trajectory, Value, mismatches
 from orchestrate import metrics, run_scenario, scenario_from_dict
 
 Input = Callable[[float], dict[str, float]]
@@ -258,3 +259,73 @@ def assert_in_range(data: np.ndarray) -> None:
     assert theta.min() >= -0.98 and theta.max() <= 0.9
     assert data["ctrl.u1"].min() >= 0.0 and data["ctrl.u1"].max() <= 10.0
     assert data["ctrl.u2"].min() >= -10.0 and data["ctrl.u2"].max() <= 0.0
+
+
+# ---- FMI 3.0 ------------------------------------------------------------------------------
+
+
+@dataclass
+class Loaded3:
+    """An extracted FMI 3.0 FMU, its model description and the log messages of its
+    instances (made with `slave()` and `model()`); put/get by name and FMI 3.0 type."""
+
+    path: Path
+    unzipdir: str
+    md: ModelDescription
+    messages: list[tuple[int, str]] = field(default_factory=list)
+    vr: dict[str, int] = field(init=False)
+    kind: dict[str, str] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.kind = {v.name: v.type for v in self.md.modelVariables}
+
+        def log(_env: object, status: int, _category: bytes, message: bytes) -> None:
+            self.messages.append((status, message.decode()))
+
+        self.logger = log
+
+    def slave(self, name: str = "cs", event_mode: bool = False, early_return: bool = False,
+              logging_on: bool = True) -> FMU3Slave:
+        fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                        modelIdentifier=self.md.coSimulation.modelIdentifier,
+                        instanceName=name)
+        fmu.instantiate(loggingOn=logging_on, eventModeUsed=event_mode,
+                        earlyReturnAllowed=early_return, logMessage=self.logger)
+        return fmu
+
+    def model(self, name: str = "me", logging_on: bool = True) -> FMU3Model:
+        fmu = FMU3Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                        modelIdentifier=self.md.modelExchange.modelIdentifier,
+                        instanceName=name)
+        fmu.instantiate(loggingOn=logging_on, logMessage=self.logger)
+        return fmu
+
+    def put(self, fmu: FMU3Slave | FMU3Model, name: str, value: Value) -> None:
+        vr, kind = [self.vr[name]], self.kind[name]
+        if kind == "Float64":
+            fmu.setFloat64(vr, [float(value)])
+        elif kind == "Boolean":
+            fmu.setBoolean(vr, [bool(value)])
+        elif kind == "Enumeration":
+            fmu.setInt64(vr, [int(value)])
+        else:
+            fmu.setInt32(vr, [int(value)])
+
+    def get(self, fmu: FMU3Slave | FMU3Model, name: str) -> float:
+        vr, kind = [self.vr[name]], self.kind[name]
+        if kind == "Float64":
+            return fmu.getFloat64(vr)[0]
+        if kind == "Enumeration":
+            return float(fmu.getInt64(vr)[0])
+        return float(fmu.getInt32(vr)[0])
+
+    def errors(self) -> list[str]:
+        return [m for status, m in self.messages if status >= 3]   # fmi3Error or worse
+
+    def close(self) -> None:
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def load3(path: Path) -> Loaded3:
+    return Loaded3(path, extract(str(path)), read_model_description(str(path)))

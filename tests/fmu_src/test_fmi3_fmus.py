@@ -15,7 +15,6 @@ import subprocess
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +31,7 @@ from fmpy.fmi3 import (
 from fmpy.model_description import ModelDescription
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
-from support import assert_identical
+from support import Loaded3, assert_identical, load3
 
 from helirig.fmubuild.compiler import fmi_headers
 from helirig.fmubuild.interface import load_interface
@@ -47,72 +46,6 @@ ROOT = Path(__file__).resolve().parents[2]
 MODELS = available_models()
 OK, WARNING, DISCARD, ERROR = 0, 1, 2, 3
 TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
-
-
-# ---- a loaded FMI 3.0 FMU whose log messages are collected -----------------------------------
-
-@dataclass
-class Loaded3:
-    path: Path
-    unzipdir: str
-    md: ModelDescription
-    messages: list[tuple[int, str]] = field(default_factory=list)
-    vr: dict[str, int] = field(init=False)
-    kind: dict[str, str] = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.kind = {v.name: v.type for v in self.md.modelVariables}
-
-        def log(_env: object, status: int, _category: bytes, message: bytes) -> None:
-            self.messages.append((status, message.decode()))
-
-        self.logger = log
-
-    def slave(self, name: str = "cs", event_mode: bool = False, early_return: bool = False,
-              logging_on: bool = True) -> FMU3Slave:
-        fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                        modelIdentifier=self.md.coSimulation.modelIdentifier,
-                        instanceName=name)
-        fmu.instantiate(loggingOn=logging_on, eventModeUsed=event_mode,
-                        earlyReturnAllowed=early_return, logMessage=self.logger)
-        return fmu
-
-    def model(self, name: str = "me", logging_on: bool = True) -> FMU3Model:
-        fmu = FMU3Model(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                        modelIdentifier=self.md.modelExchange.modelIdentifier,
-                        instanceName=name)
-        fmu.instantiate(loggingOn=logging_on, logMessage=self.logger)
-        return fmu
-
-    def put(self, fmu: FMU3Slave | FMU3Model, name: str, value: Value) -> None:
-        vr, kind = [self.vr[name]], self.kind[name]
-        if kind == "Float64":
-            fmu.setFloat64(vr, [float(value)])
-        elif kind == "Boolean":
-            fmu.setBoolean(vr, [bool(value)])
-        elif kind == "Enumeration":
-            fmu.setInt64(vr, [int(value)])
-        else:
-            fmu.setInt32(vr, [int(value)])
-
-    def get(self, fmu: FMU3Slave | FMU3Model, name: str) -> float:
-        vr, kind = [self.vr[name]], self.kind[name]
-        if kind == "Float64":
-            return fmu.getFloat64(vr)[0]
-        if kind == "Enumeration":
-            return float(fmu.getInt64(vr)[0])
-        return float(fmu.getInt32(vr)[0])
-
-    def errors(self) -> list[str]:
-        return [m for status, m in self.messages if status >= ERROR]
-
-    def close(self) -> None:
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
-
-
-def load3(path: Path) -> Loaded3:
-    return Loaded3(path, extract(str(path)), read_model_description(str(path)))
 
 
 @pytest.fixture(scope="module", params=MODELS)

@@ -14,9 +14,10 @@ from pathlib import Path
 import pytest
 from fmpy import platform
 from fmpy.fmi2 import fmi2Error, fmi2EventInfo, fmi2OK
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from support import LoadedFmu, assert_clean_under_sanitizers, load
+from support import Loaded3, LoadedFmu, assert_clean_under_sanitizers, load, load3
 
 from helirig.fmubuild.pipeline import available_models
 
@@ -599,6 +600,184 @@ def _me_trajectory_of_fresh(loaded: LoadedFmu) -> list[float]:
         finally:
             fresh.free()
     return _FRESH_ME[key]
+
+
+# ---- random call sequences on the FMI 3.0 layer ------------------------------------------------
+
+_CALLS3 = st.sampled_from([
+    "enter", "exit", "step", "step_bad", "set", "get", "set_int", "set_enum", "get_state",
+    "set_state", "serialize", "terminate", "reset", "logging", "event_mode", "update",
+    "step_mode", "continuous", "time", "states", "derivatives", "directional", "adjoint",
+    "unsupported"])
+_LOADED3: dict[str, Loaded3] = {}
+_FRESH3: dict[tuple[str, str], list[float]] = {}
+
+
+def _cached3(fmus3: dict[str, Path], model: str) -> Loaded3:
+    if model not in _LOADED3:
+        _LOADED3[model] = load3(fmus3[model])
+    return _LOADED3[model]
+
+
+def _instance3(loaded3: Loaded3, interface: str) -> FMU3Slave | FMU3Model:
+    if interface == "me":
+        return loaded3.model("random-me", logging_on=False)
+    return loaded3.slave("random-cs", event_mode=interface == "cs-events",
+                         early_return=interface == "cs-events", logging_on=False)
+
+
+def _do3(fmu: FMU3Slave | FMU3Model, loaded3: Loaded3, call: str, vr: int, value: float,
+         state: ctypes.c_void_p) -> int:
+    dll, c = fmu.dll, fmu.component
+    n = loaded3.md.numberOfContinuousStates
+    vrs = (ctypes.c_uint32 * 2)(vr, vr // 2)
+    flags = [ctypes.c_bool() for _ in range(5)]
+    real = ctypes.c_double()
+    if call == "enter":
+        return dll.fmi3EnterInitializationMode(c, vr % 2 == 0, 1e-8, 0.0, vr % 3 == 0, 1.0)
+    if call == "exit":
+        return dll.fmi3ExitInitializationMode(c)
+    if call in ("step", "step_bad"):
+        t, h = (real.value, 0.05) if call == "step" else (value, value)
+        if call == "step":
+            dll.fmi3GetFloat64(c, (ctypes.c_uint32 * 1)(0), 1, ctypes.byref(real), 1)
+            t = real.value
+        return dll.fmi3DoStep(c, t, h, True, *map(ctypes.byref, flags[:3]), ctypes.byref(real))
+    if call == "set":
+        return dll.fmi3SetFloat64(c, vrs, 1, (ctypes.c_double * 1)(value), 1 + vr % 5 // 4)
+    if call == "get":
+        return dll.fmi3GetFloat64(c, vrs, 1 + vr % 2, (ctypes.c_double * 2)(), 1 + vr % 2)
+    if call == "set_int":
+        return dll.fmi3SetInt32(c, vrs, 1, (ctypes.c_int32 * 1)(vr - 30), 1)
+    if call == "set_enum":
+        return dll.fmi3SetInt64(c, vrs, 1, (ctypes.c_int64 * 1)(vr % 3), 1)
+    if call == "get_state":
+        return dll.fmi3GetFMUState(c, ctypes.byref(state))
+    if call == "set_state":
+        return dll.fmi3SetFMUState(c, state) if state.value else 0
+    if call == "serialize":
+        size = ctypes.c_size_t()
+        if not state.value or dll.fmi3SerializedFMUStateSize(c, state, ctypes.byref(size)):
+            return 0
+        buf = (ctypes.c_uint8 * size.value)()
+        status = dll.fmi3SerializeFMUState(c, state, buf, size.value)
+        other = ctypes.c_void_p()
+        if status == 0 and dll.fmi3DeserializeFMUState(c, buf, size.value - vr % 2,
+                                                       ctypes.byref(other)) == 0:
+            dll.fmi3FreeFMUState(c, ctypes.byref(other))
+        return status
+    if call == "terminate":
+        return dll.fmi3Terminate(c)
+    if call == "reset":
+        return dll.fmi3Reset(c)
+    if call == "logging":
+        return dll.fmi3SetDebugLogging(c, vr % 2 == 0, 0, None)
+    if call == "event_mode":
+        return dll.fmi3EnterEventMode(c)
+    if call == "update":
+        return dll.fmi3UpdateDiscreteStates(c, *map(ctypes.byref, flags),
+                                            ctypes.byref(real) if vr % 5 else None)
+    if call == "step_mode":
+        return dll.fmi3EnterStepMode(c)
+    if call == "continuous":
+        return dll.fmi3EnterContinuousTimeMode(c)
+    if call == "time":
+        return dll.fmi3SetTime(c, value)
+    if call == "states":
+        x = (ctypes.c_double * (n + 2))(*([value] * (n + 2)))
+        return dll.fmi3SetContinuousStates(c, x, n if vr % 4 else vr % 3)
+    if call == "derivatives":
+        dx = (ctypes.c_double * (n + 2))()
+        return dll.fmi3GetContinuousStateDerivatives(c, dx, n if vr % 4 else vr % 3)
+    if call in ("directional", "adjoint"):
+        seed, out = (ctypes.c_double * 2)(value, 1.0), (ctypes.c_double * 2)()
+        nu = 1 + vr % 2
+        function = dll.fmi3GetDirectionalDerivative if call == "directional" \
+            else dll.fmi3GetAdjointDerivative
+        return function(c, vrs, nu, vrs, 2, seed, 2 if call == "directional" else nu, out,
+                        nu if call == "directional" else 2)
+    return dll.fmi3EnterConfigurationMode(c)
+
+
+def _trajectory3(fmu: FMU3Slave | FMU3Model, loaded3: Loaded3, interface: str) -> list[float]:
+    """Initialise, set the inputs to 0.3, ten steps of 0.05 s (Co-Simulation; with event
+    mode the events it asks for; Model Exchange: explicit Euler with the time events); the
+    Float64 outputs after each step."""
+    outputs = [v.valueReference for v in loaded3.md.modelVariables
+               if v.causality == "output" and v.type == "Float64"]
+    inputs = [v.name for v in loaded3.md.modelVariables if v.causality == "input"]
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    for name in inputs:
+        loaded3.put(fmu, name, 0.3)
+    values: list[float] = []
+    next_event = math.inf
+    if interface != "cs":
+        *_, defined, next_time = fmu.updateDiscreteStates()
+        next_event = next_time if defined else math.inf
+        if interface == "me":
+            fmu.enterContinuousTimeMode()
+        else:
+            fmu.enterStepMode()
+    n = loaded3.md.numberOfContinuousStates
+    x, dx = (ctypes.c_double * (n + 1))(), (ctypes.c_double * (n + 1))()
+    t = 0.0
+    for k in range(10):
+        target = (k + 1) * 0.05
+        while t < target - 1e-12:
+            if interface == "me":
+                h = min(target, next_event) - t
+                fmu.getContinuousStates(x, n)
+                fmu.getContinuousStateDerivatives(dx, n)
+                for i in range(n):
+                    x[i] += h * dx[i]
+                t += h
+                fmu.setTime(t)
+                fmu.setContinuousStates(x, n)
+                event = t >= next_event - 1e-12
+            else:
+                event, _, _, t = fmu.doStep(currentCommunicationPoint=t,
+                                            communicationStepSize=target - t)
+            if event:
+                fmu.enterEventMode()
+                *_, defined, next_time = fmu.updateDiscreteStates()
+                next_event = next_time if defined else math.inf
+                if interface == "me":
+                    fmu.enterContinuousTimeMode()
+                else:
+                    fmu.enterStepMode()
+        values += fmu.getFloat64(outputs)
+    return values
+
+
+@pytest.mark.parametrize("interface", ["cs", "cs-events", "me"])
+@pytest.mark.parametrize("model", MODELS)
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(calls=st.lists(st.tuples(_CALLS3, st.integers(0, 60), _VALUES), max_size=40))
+def test_random_fmi3_call_sequences_never_crash(fmus3: dict[str, Path], model: str,
+                                                interface: str,
+                                                calls: list[tuple[str, int, float]]) -> None:
+    """Any sequence of FMI 3.0 calls (either interface's, event and step mode, FMU states,
+    derivatives, unsupported ones) returns a valid status; after fmi3Reset the instance
+    simulates exactly like a fresh one."""
+    loaded3 = _cached3(fmus3, model)
+    fmu = _instance3(loaded3, interface)
+    state = ctypes.c_void_p()
+    try:
+        for call, vr, value in calls:
+            assert _do3(fmu, loaded3, call, vr, value, state) in (0, 1, 2, 3)
+        assert fmu.dll.fmi3FreeFMUState(fmu.component, ctypes.byref(state)) in (0, 3)
+        assert fmu.dll.fmi3Reset(fmu.component) == 0
+        key = (model, interface)
+        if key not in _FRESH3:
+            fresh = _instance3(loaded3, interface)
+            try:
+                _FRESH3[key] = _trajectory3(fresh, loaded3, interface)
+            finally:
+                fresh.freeInstance()
+        assert _trajectory3(fmu, loaded3, interface) == _FRESH3[key]
+    finally:
+        fmu.freeInstance()
 
 
 # ---- sanitizers ----------------------------------------------------------------------------
