@@ -158,3 +158,36 @@ def test_win64_dll_is_reproducible(tmp_path, win64_fmus):
     member = f"binaries/win64/{name}.dll"
     with zipfile.ZipFile(win64_fmus[name]) as a, zipfile.ZipFile(again) as b:
         assert a.read(member) == b.read(member)
+
+
+# ---- FMI 3.0 -------------------------------------------------------------------------------
+
+def fmi3_header_functions() -> list[str]:
+    """Every function fmi3Functions.h declares (all interfaces)."""
+    text = (fmi_headers() / "fmi3Functions.h").read_text(encoding="utf-8")
+    return re.findall(r"FMI3_Export\s+\w+TYPE\s+(fmi3\w+)\s*;", text)
+
+
+@pytest.fixture(scope="module")
+def fmi3_dlls(win64_fmus: dict[str, Path], tmp_path_factory: pytest.TempPathFactory
+              ) -> dict[str, Path]:
+    """binaries/x86_64-windows/<id>.dll of the FMI 3.0 FMUs (the win64_fmus fixture has
+    checked that mingw-w64 is present)."""
+    out = tmp_path_factory.mktemp("fmi3-win64")
+    found = {}
+    for name in win64_fmus:
+        result = build_fmu(name, out, fmi_version=3)
+        assert result.platforms == ("x86_64-linux", "x86_64-windows"), result.skipped
+        with zipfile.ZipFile(result.fmu) as zf:
+            found[name] = Path(zf.extract(f"binaries/x86_64-windows/{name}.dll", out / name))
+    return found
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_fmi3_dll_exports_every_fmi3_function_and_nothing_else(name, fmi3_dlls):
+    fmt, exports, imports = pe_info(fmi3_dlls[name])
+    assert fmt == "pei-x86-64"
+    required = set(fmi3_header_functions())
+    assert len(required) > 70
+    assert sorted(exports) == sorted(required)
+    assert imports and all(ALLOWED_IMPORTS.match(i) for i in imports), imports

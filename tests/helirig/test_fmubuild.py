@@ -34,10 +34,26 @@ def test_build_prints_what_it_built_and_is_byte_reproducible(tmp_path: Path) -> 
     first, second = _build(tmp_path / "a", "SensorNoise"), _build(tmp_path / "b", "SensorNoise")
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
     assert f"built {tmp_path / 'a' / 'SensorNoise.fmu'}" in first.stdout
+    assert f"built {tmp_path / 'a' / 'fmi3' / 'SensorNoise.fmu'}" in first.stdout   # both
     assert "warning" not in (first.stdout + first.stderr).lower()
-    digest = [hashlib.sha256((tmp_path / d / "SensorNoise.fmu").read_bytes()).hexdigest()
-              for d in ("a", "b")]
-    assert digest[0] == digest[1]
+    for fmu in ("SensorNoise.fmu", "fmi3/SensorNoise.fmu"):
+        digest = [hashlib.sha256((tmp_path / d / fmu).read_bytes()).hexdigest()
+                  for d in ("a", "b")]
+        assert digest[0] == digest[1], fmu
+
+
+def test_fmi_option_builds_one_version(tmp_path: Path) -> None:
+    only2, only3 = _build(tmp_path / "2", "--fmi", "2", "SensorNoise"), \
+        _build(tmp_path / "3", "--fmi", "3", "SensorNoise")
+    assert only2.returncode == 0 and only3.returncode == 0, only2.stderr + only3.stderr
+    assert (tmp_path / "2" / "SensorNoise.fmu").is_file()
+    assert not (tmp_path / "2" / "fmi3").exists()
+    assert (tmp_path / "3" / "fmi3" / "SensorNoise.fmu").is_file()
+    assert not (tmp_path / "3" / "SensorNoise.fmu").exists()
+    with zipfile.ZipFile(tmp_path / "3" / "fmi3" / "SensorNoise.fmu") as zf:
+        names = zf.namelist()
+    assert "binaries/x86_64-linux/SensorNoise.so" in names
+    assert "sources/buildDescription.xml" in names
 
 
 def test_fmu_layout(fmus: dict[str, Path]) -> None:
