@@ -27,7 +27,11 @@ def interface_markdown(interfaces: list[ModelInterface]) -> str:
              "per platform, linux64 and win64, plus sources). The tables below are rendered "
              "from `modelDescription/<NAME>.toml`, the single source of the model "
              "descriptions. Value references are assigned in table order starting at 1; the "
-             "`der(<state>)` variables of the continuous states follow the table's own.\n"]
+             "`der(<state>)` variables of the continuous states follow the table's own. "
+             "The FMI 3.0 variants (`build/fmi3/`, [fmi3.md](fmi3.md)) have the same "
+             "variables and value references as Float64, Int32, Boolean (an Integer with "
+             "`items`: an Enumeration), plus the independent variable `time` (value "
+             "reference 0).\n"]
     for iface in interfaces:
         exp = iface.experiment
         me = (f"Model Exchange: continuous states {', '.join(f'`{s}`' for s in iface.states)}."
