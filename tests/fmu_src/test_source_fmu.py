@@ -171,3 +171,24 @@ def test_docs_fmpy_steps_run_and_agree_with_the_fmpy_loop(fmus, tmp_path):
     expected = run_fmpy(case, ["heli.theta"], time_grid="multiplied")
     assert t_end == 10.0
     assert abs(theta_end - expected["heli.theta"][-1]) <= 1e-9
+
+
+def test_fmi3_source_fmu_compiles_with_fmpy_and_runs_like_the_prebuilt_one(
+        fmus3: dict[str, Path], tmp_path: Path) -> None:
+    """The FMI 3.0 Helicopter without binaries: `fmpy compile` builds
+    binaries/x86_64-linux from sources/buildDescription.xml, and fmpy.simulate_fmu gives
+    bit for bit the prebuilt binary's result."""
+    env = cmake_or_skip()
+    target = strip_binaries(fmus3["Helicopter"], tmp_path / "Helicopter.fmu")
+    proc = subprocess.run([sys.executable, "-m", "fmpy.cli", "compile", str(target)],
+                          capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    with zipfile.ZipFile(target) as zf:
+        binaries = [n for n in zf.namelist() if n.startswith("binaries/") and n[-1] != "/"]
+    assert binaries == ["binaries/x86_64-linux/Helicopter.so"]
+    from fmpy import simulate_fmu
+    kw: dict[str, object] = dict(stop_time=3.0, output_interval=0.01,
+                                 start_values={"theta": -2.2293, "u1": 3.0, "u2": -1.0})
+    prebuilt = simulate_fmu(str(fmus3["Helicopter"]), **kw)
+    compiled_run = simulate_fmu(str(target), **kw)
+    assert all(np.array_equal(prebuilt[n], compiled_run[n]) for n in prebuilt.dtype.names)
