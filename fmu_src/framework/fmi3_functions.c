@@ -918,7 +918,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 {
     const double t = currentCommunicationPoint;
     double h = communicationStepSize;
-    int event = 0, early = 0;
+    int event = 0, early = 0, at_event = 0;
     double event_time = 0.0;
     FmuStatus status;
     FmuInstance *inst = fmu_enter(instance, MASK3_DoStep, "fmi3DoStep");
@@ -936,13 +936,17 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *lastSuccessfulTime = inst->s.time;
     if (inst->event_mode_used && inst->s.next_event_defined && isfinite(t) && isfinite(h) &&
         h > 0.0) {
+        const double end_eps = fmu_time_epsilon(t + h);
         event_time = inst->s.next_event_time;
-        if (event_time > t + fmu_time_epsilon(t) &&
-            event_time <= t + h + fmu_time_epsilon(t + h)) {
-            event = 1;
-            if (inst->early_return_allowed && event_time < t + h - fmu_time_epsilon(t + h)) {
-                early = 1;
-                h = event_time - t;
+        if (event_time <= t + h + end_eps) {
+            event = 1; /* in this step, at its end, or passed without event mode at it */
+            if (event_time > t + fmu_time_epsilon(t)) {
+                if (event_time >= t + h - end_eps) {
+                    at_event = 1;
+                } else if (inst->early_return_allowed) {
+                    at_event = early = 1;
+                    h = event_time - t;
+                }
             }
         }
     }
@@ -955,7 +959,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (status > FMU_WARNING) {
         return fmi3_status(status);
     }
-    if (event) {
+    if (at_event) {
         /* at the event: exactly its time (an early return's t + (event_time - t), or a
            communication point within the time resolution of it, may differ in the last
            bits), so that the sample instants are start + k*Ts exactly */

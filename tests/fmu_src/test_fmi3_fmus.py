@@ -502,6 +502,47 @@ def test_controller_in_event_mode_samples_exactly(fmus: dict[str, Path],
 
 
 @pytest.mark.parametrize("model", ["SensorNoise", "Controller"])
+def test_event_mode_without_early_return_and_ignored_events_is_todays_behaviour(
+        fmus3: dict[str, Path], model: str) -> None:
+    """eventModeUsed but no early return, and a master that never handles the events it is
+    told about: every step from then on says eventHandlingNeeded, none returns early, and
+    the outputs are those of an instance without event mode, bit for bit."""
+    loaded3 = load3(fmus3[model])
+    inputs = [v.name for v in loaded3.md.modelVariables if v.causality == "input"]
+    outputs = [loaded3.vr[v.name] for v in loaded3.md.modelVariables
+               if v.causality == "output" and v.type == "Float64"]
+    runs: list[list[float]] = []
+    flags: list[bool] = []
+    try:
+        for event_mode in (True, False):
+            fmu = loaded3.slave(event_mode=event_mode, early_return=False, logging_on=False)
+            try:
+                fmu.enterInitializationMode(startTime=0.0)
+                fmu.exitInitializationMode()
+                if event_mode:
+                    fmu.updateDiscreteStates()
+                    fmu.enterStepMode()
+                values: list[float] = []
+                for k in range(40):
+                    t = k * 0.013
+                    for i, name in enumerate(inputs):
+                        loaded3.put(fmu, name, math.sin((i + 1) * t))
+                    event, _, early, last = fmu.doStep(currentCommunicationPoint=t,
+                                                       communicationStepSize=0.013)
+                    assert not early and last == t + 0.013
+                    if event_mode:
+                        flags.append(event)
+                    values += fmu.getFloat64(outputs)
+                runs.append(values)
+            finally:
+                fmu.freeInstance()
+    finally:
+        loaded3.close()
+    assert flags[0] and all(flags)
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("model", ["SensorNoise", "Controller"])
 def test_fmpy_event_mode_simulation_runs(fmus3: dict[str, Path], model: str) -> None:
     """fmpy.simulate_fmu with use_event_mode (and early return) runs through the time
     events and records at every one of them."""
