@@ -767,9 +767,9 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 {
     static const char function[] = "fmi3GetAdjointDerivative";
     const double one = 1.0;
-    double *column;
-    size_t i, j;
-    FmuStatus status;
+    double *column = NULL;
+    size_t i = 0, j = 0;
+    FmuStatus status = FMU_OK;
     FmuInstance *inst = fmu_enter(instance, MASK3_Derivatives, function);
     if (inst == NULL) {
         return fmi3Error;
