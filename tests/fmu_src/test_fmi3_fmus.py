@@ -183,11 +183,11 @@ def test_sampled_fmus_without_event_mode_equal_fmi2(fmus: dict[str, Path],
                simulate_fmu(str(fmus[model]), **kw))
 
 
-def run_fmi3(case: Case, outputs: Sequence[str], algorithm: str = "gauss-seidel"
-             ) -> Trajectory:
-    """helirig.interop.replay.run_fmpy's plain master (k*h grid, no tolerance, no stop time,
-    outputs copied N - 1 times in initialisation mode) through fmpy's FMU3Slave, without
-    event mode."""
+def run_fmi3(case: Case, outputs: Sequence[str], algorithm: str = "gauss-seidel",
+             tolerance: float | None = None) -> Trajectory:
+    """helirig.interop.replay.run_fmpy's plain master (k*h grid, no tolerance unless given,
+    no stop time, outputs copied N - 1 times in initialisation mode) through fmpy's
+    FMU3Slave, without event mode."""
     n = case.n_steps
     times = [k * case.step for k in range(n + 1)]
     schedule = case.input_schedule(times)
@@ -217,7 +217,7 @@ def run_fmi3(case: Case, outputs: Sequence[str], algorithm: str = "gauss-seidel"
             if row[0] is not None:
                 put(name, row[0])
         for _, fmu in fmus.values():
-            fmu.enterInitializationMode(startTime=times[0])
+            fmu.enterInitializationMode(tolerance=tolerance, startTime=times[0])
         for _ in range(len(case.instances) - 1):
             copy(case.connections)
         for _, fmu in fmus.values():
@@ -272,6 +272,65 @@ def test_closed_loop_of_the_fmi3_fmus_equals_the_fmi2_closed_loop(
     for loop in ("c", "python"):
         assert_identical(result3, run_orchestrate(fmi2, LOOP_OUTPUTS, "gauss-seidel",
                                                   tmp_path / loop, loop=loop))
+
+
+def _validation_case(name: str, fmus: dict[str, Path]) -> tuple[Case, dict[str, Any], float]:
+    """scenarios/validation/<name>.yaml (a closed loop with step and square-wave stimuli) as
+    a Case on the given FMUs, the scenario's data with its FMU paths pointing at them, and
+    its tolerance."""
+    import yaml
+
+    from helirig.interop.case import Connection, InputStep
+
+    data = yaml.safe_load((ROOT / "scenarios" / "validation" / f"{name}.yaml")
+                          .read_text(encoding="utf-8"))
+    instances = []
+    for inst, entry in data["fmus"].items():
+        path = fmus[Path(entry["path"]).stem]
+        entry["path"] = str(path)
+        instances.append(Instance(inst, path, {**entry.get("parameters", {}),
+                                               **entry.get("start", {})}))
+    stop, step = data["experiment"]["stop"], data["experiment"]["step"]
+    steps = []
+    for variable, stim in data["stimuli"].items():
+        if stim["type"] == "step":
+            steps += [InputStep(0.0, variable, stim["before"]),
+                      InputStep(stim["time"], variable, stim["after"])]
+        else:                                   # square, duty 0.5: first, second, first ...
+            assert stim["type"] == "square" and stim.get("duty", 0.5) == 0.5
+            n = int(2 * (stop - stim["time"]) / stim["period"]) + 1
+            steps += [InputStep(stim["time"] + j * stim["period"] / 2, variable,
+                                stim["first"] if j % 2 == 0 else stim["second"])
+                      for j in range(n)]
+    connections = tuple(Connection(*(side.strip() for side in c.split("->")))
+                        for c in data["connections"])
+    order = {"heli": 0, "sensor": 1, "ctrl": 2}               # the graph's order
+    case = Case(tuple(sorted(instances, key=lambda i: order[i.name])), stop, step,
+                connections, tuple(steps))
+    data["output"] = {"record": data["output"]["record"], "plot": False}
+    data.pop("validation", None)
+    return case, data, data["experiment"]["tolerance"]
+
+
+@pytest.mark.parametrize("scenario", ["closed_loop_nominal", "closed_loop_lqg_nominal"])
+def test_validation_closed_loops_of_the_fmi3_fmus_equal_orchestrate_with_the_fmi2_fmus(
+        fmus: dict[str, Path], fmus3: dict[str, Path], tmp_path: Path, scenario: str) -> None:
+    """The project's closed-loop validation scenarios (60 s, square wave and step references,
+    noise, tolerance 1e-8): the 3.0 FMUs in the hand-written FMU3Slave loop give what
+    orchestrate gives with the 2.0 FMUs, C and Python step loop, bit for bit."""
+    from orchestrate import run_scenario, scenario_from_dict
+
+    case3, _, tolerance = _validation_case(scenario, fmus3)
+    _, data, _ = _validation_case(scenario, fmus)
+    outputs = data["output"]["record"]
+    result3 = run_fmi3(case3, outputs, tolerance=tolerance)
+    for loop in ("c", "python"):
+        result = run_scenario(scenario_from_dict(data, base_dir=tmp_path, name=scenario),
+                              out_dir=tmp_path / loop, plot=False, loop=loop)
+        assert result.ok, result.failure
+        orch = Trajectory(tuple(outputs), np.column_stack(
+            [result.data["time"], *(result.data[o] for o in outputs)]).astype(np.float64))
+        assert_identical(result3, orch)
 
 
 def test_jacobi_closed_loop_equals_fmi2(fmus: dict[str, Path], fmus3: dict[str, Path]) -> None:
