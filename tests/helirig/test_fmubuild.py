@@ -108,6 +108,24 @@ def test_interface_table_mistakes_name_the_place(tmp_path: Path, old: str, new: 
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
+    ('items = ["pid", "lqg"]', 'items = ["pid", "lqg", "mpc"]', "`max` 2"),
+    ('items = ["pid", "lqg"]', 'items = [\n  "pid", "lqg"]', "on one line of its own"),
+    ('items = ["pid", "lqg"]', 'items = ["pid", "l q g"]', "must be a list of identifiers"),
+    ('name = "Ts"', 'name = "time"', "independent variable"),
+])
+def test_fmi3_table_keys_are_checked(tmp_path: Path, old: str, new: str, message: str) -> None:
+    """The FMI 3.0 enumeration items (one line, identifiers, min 0 and max n - 1) and the
+    name `time` (FMI 3.0's independent variable)."""
+    text = (INTERFACE_DIR / "Controller.toml").read_text(encoding="utf-8")
+    assert old in text
+    bad = tmp_path / "Controller.toml"
+    bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(InterfaceError) as info:
+        load_interface(bad)
+    assert message in str(info.value)
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
     ('states = ["phi",', 'states = ["nope", "phi",',
      "[model_exchange]: state 'nope' must be a continuous Real output or local variable"),
     ('states = ["phi",', 'states = ["u1", "phi",', "state 'u1' must be"),
