@@ -95,6 +95,14 @@ fmi3Instance fmi3InstantiateCoSimulation(
     (void)visible;
     (void)requiredIntermediateVariables;
     (void)intermediateUpdate; /* providesIntermediateUpdate="false": never called */
+    if (eventModeUsed && !MODEL_HAS_EVENT_MODE) {
+        if (logMessage != NULL) {
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateCoSimulation: eventModeUsed, but " MODEL_IDENTIFIER_STRING
+                       " has no event mode (hasEventMode=\"false\")");
+        }
+        return NULL;
+    }
     if (nRequiredIntermediateVariables > 0) {
         if (logMessage != NULL) {
             logMessage(instanceEnvironment, fmi3Error, "logStatusError",

@@ -59,6 +59,8 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
             "/* FMI 3.0: the Integer variables that are Enumerations (fmi3Get/SetInt64), one",
             "   trailing 0. */",
             f"#define MODEL_N_ENUMERATIONS {sum(1 for v in iface.variables if v.items)}",
+            "/* Co-Simulation event mode (hasEventMode): the FMUs without continuous states */",
+            f"#define MODEL_HAS_EVENT_MODE {int(not iface.states)}",
             "extern const FmuValueReference fmu_enumeration_vr[MODEL_N_ENUMERATIONS + 1];"]),
         "",
         "#endif",

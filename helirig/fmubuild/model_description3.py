@@ -41,7 +41,7 @@ def enumeration_type(v: Variable) -> str:
 
 def has_event_mode(iface: ModelInterface) -> bool:
     """Co-Simulation event mode for the FMUs whose only discontinuities are time events (the
-    sampled ones, without continuous states)."""
+    sampled ones, without continuous states; MODEL_HAS_EVENT_MODE of the generated C)."""
     return not iface.states
 
 

@@ -60,12 +60,13 @@ static void expect(int condition, const char *what)
     }
 }
 
+/* event_mode: eventModeUsed and earlyReturnAllowed, when the FMU has event mode (an FMU
+   without refuses eventModeUsed: then an instance without) */
 static fmi3Instance new_cs(const char *name, int event_mode)
 {
-    return fmi3InstantiateCoSimulation(name, MODEL_GUID, "", fmi3False, fmi3True,
-                                       event_mode ? fmi3True : fmi3False,
-                                       event_mode ? fmi3True : fmi3False, NULL, 0, NULL,
-                                       logger, NULL);
+    const fmi3Boolean events = event_mode && MODEL_HAS_EVENT_MODE ? fmi3True : fmi3False;
+    return fmi3InstantiateCoSimulation(name, MODEL_GUID, "", fmi3False, fmi3True, events, events,
+                                       NULL, 0, NULL, logger, NULL);
 }
 
 static fmi3Instance new_me(const char *name)
@@ -98,8 +99,9 @@ static double update(fmi3Instance c)
     return defined ? next : HUGE_VAL;
 }
 
-static void normal_run_cs(int event_mode)
+static void normal_run_cs(int event_mode_wanted)
 {
+    const int event_mode = event_mode_wanted && MODEL_HAS_EVENT_MODE;
     fmi3Instance c = new_cs("normal", event_mode);
     fmi3ValueReference vr[MODEL_N_VARIABLES + 1];
     fmi3Float64 values[MODEL_N_VARIABLES + 1], last = 0.0;
@@ -119,9 +121,9 @@ static void normal_run_cs(int event_mode)
         update(c);
         expect(fmi3EnterStepMode(c) == fmi3OK, "step mode");
     }
-    for (k = 0; k < 200; k++) {
+    for (k = 0; k < 200 && failures == 0; k++) {
         double target = (k + 1) * 0.013;
-        while (t < target - 1e-12) {
+        while (t < target - 1e-12 && failures == 0) {
             expect(fmi3DoStep(c, t, target - t, fmi3True, &event, &stop, &early, &last) ==
                    fmi3OK, "step");
             t = last;
@@ -235,6 +237,9 @@ static void misuse(void)
                                        NULL) == NULL, "wrong token refused");
     expect(fmi3InstantiateCoSimulation("x", MODEL_GUID, "", 0, 1, 0, 0, bad_vr, 2, NULL, NULL,
                                        NULL) == NULL, "intermediate variables refused");
+    c = fmi3InstantiateCoSimulation("x", MODEL_GUID, "", 0, 1, 1, 1, NULL, 0, NULL, logger, NULL);
+    expect((c == NULL) == !MODEL_HAS_EVENT_MODE, "eventModeUsed refused exactly without event mode");
+    fmi3FreeInstance(c);
     expect(fmi3InstantiateModelExchange(NULL, NULL, NULL, 0, 0, NULL, NULL) == NULL,
            "NULL token refused");
     expect(fmi3InstantiateScheduledExecution("x", MODEL_GUID, "", 0, 1, NULL, logger, NULL, NULL,

@@ -704,6 +704,22 @@ def test_wrong_types_and_unsupported_functions(loaded: Loaded3, cs: FMU3Slave) -
     assert "called on a co-simulation instance" in _last_error(loaded)
 
 
+def test_event_mode_is_refused_by_an_fmu_without_it(fmus3: dict[str, Path]) -> None:
+    """eventModeUsed may only be true for an FMU with hasEventMode: the Helicopter (continuous
+    states, hasEventMode="false") refuses it with a message; the sampled FMUs accept it."""
+    for model in MODELS:
+        loaded3 = load3(fmus3[model])
+        try:
+            if model == "Helicopter":
+                with pytest.raises(Exception, match="Failed to instantiate"):
+                    loaded3.slave(event_mode=True)
+                assert "has no event mode" in loaded3.errors()[-1]
+            else:
+                loaded3.slave(event_mode=True).freeInstance()
+        finally:
+            loaded3.close()
+
+
 def test_enumeration_is_int64_only(fmus3: dict[str, Path]) -> None:
     loaded3 = load3(fmus3["Controller"])
     fmu = loaded3.slave()

@@ -761,6 +761,8 @@ def test_random_fmi3_call_sequences_never_crash(fmus3: dict[str, Path], model: s
     derivatives, unsupported ones) returns a valid status; after fmi3Reset the instance
     simulates exactly like a fresh one."""
     loaded3 = _cached3(fmus3, model)
+    if interface == "cs-events" and not loaded3.md.coSimulation.hasEventMode:
+        pytest.skip(f"{model} has no event mode (it refuses eventModeUsed)")
     fmu = _instance3(loaded3, interface)
     state = ctypes.c_void_p()
     try:
