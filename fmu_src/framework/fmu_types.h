@@ -4,7 +4,26 @@
 
 #include <stddef.h>
 
-#include "fmi2Functions.h"
+/* The model API's own names for statuses and value types, free of an FMI version: each FMI
+   layer (fmi2 in fmu_*.c, fmi3 in fmi3_*.c) maps them to its version's. The statuses have
+   the numbers of fmi2Status and fmi3Status (fmi3 has no pending). The stored Integer and
+   Boolean values are C ints in both versions (fmi2Integer, fmi3Int32; fmi2Boolean; the fmi3
+   layer converts fmi3Boolean, a bool). */
+typedef enum {
+    FMU_OK = 0,
+    FMU_WARNING = 1,
+    FMU_DISCARD = 2,
+    FMU_ERROR = 3,
+    FMU_FATAL = 4,
+    FMU_PENDING = 5
+} FmuStatus;
+
+typedef unsigned int FmuValueReference;
+typedef double FmuReal;
+typedef int FmuInteger;
+typedef int FmuBoolean;
+#define FMU_TRUE 1
+#define FMU_FALSE 0
 
 typedef enum { FMU_REAL, FMU_INTEGER, FMU_BOOLEAN } FmuType;
 

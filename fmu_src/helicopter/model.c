@@ -177,9 +177,9 @@ static void state_of(const ModelVariables *v, double x[HELI_N_STATES])
     x[HELI_OMEGA2] = v->omega2;
 }
 
-static fmi2Integer saturated(long n)
+static FmuInteger saturated(long n)
 {
-    return n > 2147483647L ? (fmi2Integer)2147483647L : (fmi2Integer)n;
+    return n > 2147483647L ? (FmuInteger)2147483647L : (FmuInteger)n;
 }
 
 void model_initialize_data(FmuInstance *inst, ModelData *d)
@@ -193,15 +193,15 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     refresh_parameters(d);
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     ModelData tmp = *d;
     double a, b, c, min_d11;
     refresh_parameters(&tmp);
     if (!(tmp.q.m > 0.0)) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "m = m_l + m1 + m2 + m_w = %g: the arm needs a positive total mass", tmp.q.m);
-        return fmi2Error;
+        return FMU_ERROR;
     }
     /* D11(theta) = [cos sin] [[J_L + J_A, -h m l_c], [-h m l_c, h^2 m + J_A]] [cos sin]^T */
     a = tmp.q.J_L + tmp.p.J_A;
@@ -209,19 +209,19 @@ fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
     c = tmp.p.h * tmp.p.h * tmp.q.m + tmp.p.J_A;
     min_d11 = 0.5 * ((a + c) - sqrt((a - c) * (a - c) + 4.0 * b * b));
     if (!(min_d11 > 1e-12 * (a + c))) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "the azimuth inertia D11(theta) reaches %g kg.m2 (h = %g, J_A = %g, J_L = %g, "
                 "l_c = %g): it must stay positive for every theta; use h > 0 or J_A > 0",
                 min_d11, tmp.p.h, tmp.p.J_A, tmp.q.J_L, tmp.q.l_c);
-        return fmi2Error;
+        return FMU_ERROR;
     }
     if (!(tmp.v.theta_min < tmp.v.theta_max)) {
-        fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+        fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                 "the end stops theta_min = %g rad and theta_max = %g rad: theta_min must be "
                 "below theta_max", tmp.v.theta_min, tmp.v.theta_max);
-        return fmi2Error;
+        return FMU_ERROR;
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -263,11 +263,11 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     v->p_phi = y[HELI_OUT_P_PHI];
     v->solver_steps = saturated(d->steps);
     v->rhs_evaluations = saturated(d->evaluations);
-    v->on_stop = (fmi2Integer)d->on_stop;
+    v->on_stop = (FmuInteger)d->on_stop;
     v->stop_impacts = saturated(d->impacts);
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)t;
     refresh_parameters(d);
@@ -278,11 +278,11 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
         StopContext c;
         double x[HELI_N_STATES];
         if (!(d->v.theta >= d->v.theta_min && d->v.theta <= d->v.theta_max)) {
-            fmu_log(inst, fmi2Error, FMU_LOG_ERROR,
+            fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR,
                     "theta = %g rad lies outside the end stops [theta_min, theta_max] = "
                     "[%g, %g] rad: start theta between the stops, or set end_stops = false",
                     d->v.theta, d->v.theta_min, d->v.theta_max);
-            return fmi2Error;
+            return FMU_ERROR;
         }
         /* starting on a stop: moving into it is an impact, at rest it may rest there */
         stop_context(d, &c);
@@ -291,16 +291,16 @@ fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
         d->on_stop = c.on_stop;
         set_state(&d->v, x);
         if (d->on_stop != 0) {
-            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "the arm starts resting on the %s stop",
+            fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "the arm starts resting on the %s stop",
                     d->on_stop < 0 ? "lower" : "upper");
         }
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 /* The Co-Simulation step with end stops: integrate from event to event (located on the
    dense output), applying impacts, rests and take-offs. */
-static fmi2Status do_step_with_stops(FmuInstance *inst, ModelData *d, double t, double h)
+static FmuStatus do_step_with_stops(FmuInstance *inst, ModelData *d, double t, double h)
 {
     double x[HELI_N_STATES], t_now = t, t_end = t + h, t_event = t;
     StopContext c;
@@ -323,11 +323,11 @@ static fmi2Status do_step_with_stops(FmuInstance *inst, ModelData *d, double t, 
         if (++events > MAX_STOP_EVENTS) {
             d->evaluations += counters.evaluations + c.evaluations;
             d->steps += counters.steps;
-            fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+            fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                     "fmi2DoStep: more than %ld impacts and take-offs of the end stops between "
                     "t = %.12g and %.12g; the state stays at t = %.12g", MAX_STOP_EVENTS, t,
                     t_end, t);
-            return fmi2Discard;
+            return FMU_DISCARD;
         }
         t_now = t_event;
         if (c.on_stop == 0) {
@@ -335,26 +335,26 @@ static fmi2Status do_step_with_stops(FmuInstance *inst, ModelData *d, double t, 
         } else {
             (void)take_off(&c, x);
         }
-        fmu_log(inst, fmi2OK, FMU_LOG_EVENTS, "t = %.15g: %s (theta = %.15g, dtheta = %.15g)",
+        fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "t = %.15g: %s (theta = %.15g, dtheta = %.15g)",
                 t_now, c.on_stop != 0 ? "the arm rests on a stop" : "end stop",
                 x[HELI_THETA], x[HELI_DTHETA]);
     }
     d->evaluations += counters.evaluations + c.evaluations;
     d->steps += counters.steps;
     if (result != DOPRI5_OK) {
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "fmi2DoStep: the step from t = %.12g to %.12g failed: %s (theta = %g, dphi = %g); "
                 "the state stays at t = %.12g", t, t_end, dopri5_result_text(result),
                 d->v.theta, d->v.dphi, t);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     set_state(&d->v, x);
     d->on_stop = c.on_stop;
     d->impacts = impacts;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     double x[HELI_N_STATES];
     RhsContext ctx;
@@ -374,17 +374,17 @@ fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
     d->evaluations += counters.evaluations;
     d->steps += counters.steps;
     if (result != DOPRI5_OK) {
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "fmi2DoStep: the step from t = %.12g to %.12g failed: %s (theta = %g, dphi = %g); "
                 "the state stays at t = %.12g", t, t + h, dopri5_result_text(result), v->theta,
                 v->dphi, t);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     set_state(v, x);
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)next_time;
@@ -409,7 +409,7 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
             changed = memcmp(before, x, sizeof(before)) != 0;
         }
         if (changed || c.on_stop != d->on_stop) {
-            fmu_log(inst, fmi2OK, FMU_LOG_EVENTS,
+            fmu_log(inst, FMU_OK, FMU_LOG_EVENTS,
                     "t = %.15g: %s (theta = %.15g, dtheta = %.15g)", t,
                     c.on_stop != 0 ? "the arm rests on a stop"
                     : d->on_stop != 0 ? "the arm leaves its stop"
@@ -420,7 +420,7 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
             fmu_continuous_states_changed(inst);
         }
     }
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[])
@@ -446,7 +446,7 @@ void model_event_indicators(FmuInstance *inst, const ModelData *d, double indica
 }
 
 /* Row of the Jacobian for an unknown, or -1 - i for the state x[i] (an output too). */
-static int jacobian_row(fmi2ValueReference vr)
+static int jacobian_row(FmuValueReference vr)
 {
     switch (vr) {
     case VR_der_phi: return HELI_JAC_ROW_DER_PHI;
@@ -473,7 +473,7 @@ static int jacobian_row(fmi2ValueReference vr)
     }
 }
 
-static int jacobian_column(fmi2ValueReference vr)
+static int jacobian_column(FmuValueReference vr)
 {
     switch (vr) {
     case VR_phi: return HELI_JAC_COL_PHI;
@@ -488,9 +488,9 @@ static int jacobian_column(fmi2ValueReference vr)
     }
 }
 
-fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
-                                        const fmi2ValueReference unknown[], size_t n_unknown,
-                                        const fmi2ValueReference known[], size_t n_known,
+FmuStatus model_directional_derivative(FmuInstance *inst, ModelData *d,
+                                        const FmuValueReference unknown[], size_t n_unknown,
+                                        const FmuValueReference known[], size_t n_known,
                                         const double dv_known[], double dv_unknown[])
 {
     double x[HELI_N_STATES], u[2], J[HELI_JAC_ROWS][HELI_JAC_COLS];
@@ -519,16 +519,16 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
         int row = jacobian_row(unknown[i]);
         double sum = 0.0;
         if (row >= HELI_JAC_ROWS) {
-            fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "value reference %u is not an unknown",
+            fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "value reference %u is not an unknown",
                     (unsigned)unknown[i]);
-            return fmi2Error;
+            return FMU_ERROR;
         }
         for (j = 0; j < n_known; j++) {
             int col = jacobian_column(known[j]);
             if (col >= HELI_JAC_COLS) {
-                fmu_log(inst, fmi2Error, FMU_LOG_ERROR, "value reference %u is not a known",
+                fmu_log(inst, FMU_ERROR, FMU_LOG_ERROR, "value reference %u is not a known",
                         (unsigned)known[j]);
-                return fmi2Error;
+                return FMU_ERROR;
             }
             if (row >= 0) {
                 sum += J[row][col] * dv_known[j];
@@ -538,5 +538,5 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
         }
         dv_unknown[i] = sum;
     }
-    return fmi2OK;
+    return FMU_OK;
 }

@@ -34,10 +34,26 @@ def test_build_prints_what_it_built_and_is_byte_reproducible(tmp_path: Path) -> 
     first, second = _build(tmp_path / "a", "SensorNoise"), _build(tmp_path / "b", "SensorNoise")
     assert first.returncode == 0 and second.returncode == 0, first.stderr + second.stderr
     assert f"built {tmp_path / 'a' / 'SensorNoise.fmu'}" in first.stdout
+    assert f"built {tmp_path / 'a' / 'fmi3' / 'SensorNoise.fmu'}" in first.stdout   # both
     assert "warning" not in (first.stdout + first.stderr).lower()
-    digest = [hashlib.sha256((tmp_path / d / "SensorNoise.fmu").read_bytes()).hexdigest()
-              for d in ("a", "b")]
-    assert digest[0] == digest[1]
+    for fmu in ("SensorNoise.fmu", "fmi3/SensorNoise.fmu"):
+        digest = [hashlib.sha256((tmp_path / d / fmu).read_bytes()).hexdigest()
+                  for d in ("a", "b")]
+        assert digest[0] == digest[1], fmu
+
+
+def test_fmi_option_builds_one_version(tmp_path: Path) -> None:
+    only2, only3 = _build(tmp_path / "2", "--fmi", "2", "SensorNoise"), \
+        _build(tmp_path / "3", "--fmi", "3", "SensorNoise")
+    assert only2.returncode == 0 and only3.returncode == 0, only2.stderr + only3.stderr
+    assert (tmp_path / "2" / "SensorNoise.fmu").is_file()
+    assert not (tmp_path / "2" / "fmi3").exists()
+    assert (tmp_path / "3" / "fmi3" / "SensorNoise.fmu").is_file()
+    assert not (tmp_path / "3" / "SensorNoise.fmu").exists()
+    with zipfile.ZipFile(tmp_path / "3" / "fmi3" / "SensorNoise.fmu") as zf:
+        names = zf.namelist()
+    assert "binaries/x86_64-linux/SensorNoise.so" in names
+    assert "sources/buildDescription.xml" in names
 
 
 def test_fmu_layout(fmus: dict[str, Path]) -> None:
@@ -89,6 +105,24 @@ def test_interface_table_mistakes_name_the_place(tmp_path: Path, old: str, new: 
     with pytest.raises(InterfaceError) as info:
         load_interface(bad)
     assert str(bad) in str(info.value) and message in str(info.value)
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ('items = ["pid", "lqg"]', 'items = ["pid", "lqg", "mpc"]', "`max` 2"),
+    ('items = ["pid", "lqg"]', 'items = [\n  "pid", "lqg"]', "on one line of its own"),
+    ('items = ["pid", "lqg"]', 'items = ["pid", "l q g"]', "must be a list of identifiers"),
+    ('name = "Ts"', 'name = "time"', "independent variable"),
+])
+def test_fmi3_table_keys_are_checked(tmp_path: Path, old: str, new: str, message: str) -> None:
+    """The FMI 3.0 enumeration items (one line, identifiers, min 0 and max n - 1) and the
+    name `time` (FMI 3.0's independent variable)."""
+    text = (INTERFACE_DIR / "Controller.toml").read_text(encoding="utf-8")
+    assert old in text
+    bad = tmp_path / "Controller.toml"
+    bad.write_text(text.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(InterfaceError) as info:
+        load_interface(bad)
+    assert message in str(info.value)
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [

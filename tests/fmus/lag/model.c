@@ -11,11 +11,11 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     (void)inst;
     (void)d;
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -24,24 +24,24 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     d->v.der_x = (d->v.K * d->v.u - d->v.x) / d->v.tau;
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)inst;
     (void)d;
     (void)t;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     double target = d->v.K * d->v.u;
     (void)inst;
     (void)t;
     d->v.x = target + (d->v.x - target) * exp(-h / d->v.tau);
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)inst;
@@ -49,12 +49,12 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     (void)t;
     (void)next_time;
     *next_defined = 0;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
-                                        const fmi2ValueReference unknown[], size_t n_unknown,
-                                        const fmi2ValueReference known[], size_t n_known,
+FmuStatus model_directional_derivative(FmuInstance *inst, ModelData *d,
+                                        const FmuValueReference unknown[], size_t n_unknown,
+                                        const FmuValueReference known[], size_t n_known,
                                         const double dv_known[], double dv_unknown[])
 {
     size_t i, j;
@@ -72,5 +72,5 @@ fmi2Status model_directional_derivative(FmuInstance *inst, ModelData *d,
         }
         dv_unknown[i] = sum;
     }
-    return fmi2OK;
+    return FMU_OK;
 }

@@ -1,6 +1,6 @@
 /* Terminator.fmu (a test FMU, tests/fmus/): x integrates the input u (x' = u, exact for an
  * input held over the step) and the FMU ends the simulation at t_end: a step that would go
- * beyond t_end returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) is true. With
+ * beyond t_end returns FMU_DISCARD and fmi2GetBooleanStatus(fmi2Terminated) is true. With
  * complete_last_step (as the Reference-FMUs' Stair), the step that reaches t_end is made
  * and then the simulation ends: Discard, Terminated, fmi2LastSuccessfulTime = its end. */
 #include "fmu_framework.h"
@@ -11,11 +11,11 @@ void model_initialize_data(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_validate(FmuInstance *inst, const ModelData *d)
+FmuStatus model_validate(FmuInstance *inst, const ModelData *d)
 {
     (void)inst;
     (void)d;
-    return fmi2OK;
+    return FMU_OK;
 }
 
 void model_calculate(FmuInstance *inst, ModelData *d)
@@ -24,35 +24,35 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     (void)d;
 }
 
-fmi2Status model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
+FmuStatus model_exit_initialization(FmuInstance *inst, ModelData *d, double t)
 {
     (void)inst;
     (void)d;
     (void)t;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
+FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h)
 {
     if (d->v.complete_last_step && t + h >= d->v.t_end - fmu_time_epsilon(d->v.t_end)) {
         d->v.x += h * d->v.u;
         fmu_request_termination(inst);
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "the simulation ends at t = %.12g (t_end = %.12g)", t + h, d->v.t_end);
-        return fmi2OK;
+        return FMU_OK;
     }
     if (t + h > d->v.t_end + fmu_time_epsilon(d->v.t_end)) {
         fmu_request_termination(inst);
-        fmu_log(inst, fmi2Discard, FMU_LOG_DISCARD,
+        fmu_log(inst, FMU_DISCARD, FMU_LOG_DISCARD,
                 "the simulation ends at t = %.12g: the step to %.12g would pass t_end = %.12g",
                 t, t + h, d->v.t_end);
-        return fmi2Discard;
+        return FMU_DISCARD;
     }
     d->v.x += h * d->v.u;
-    return fmi2OK;
+    return FMU_OK;
 }
 
-fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
+FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time)
 {
     (void)inst;
@@ -60,5 +60,5 @@ fmi2Status model_event_update(FmuInstance *inst, ModelData *d, double t, int *ne
     (void)t;
     (void)next_time;
     *next_defined = 0; /* Model Exchange: no time events (and no continuous states) */
-    return fmi2OK;
+    return FMU_OK;
 }
