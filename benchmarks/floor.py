@@ -5,7 +5,7 @@ copies, and every value recorded at every step with one numpy row copy.
 
 Instances are made with fmpy's FMU2Slave (the initialisation uses its public methods); the
 step loop calls the C functions of the library fmpy loaded (``FMU2Slave.dll``, as
-orchestrate/fmi/fmu_io.py does; tests/orchestrate/test_fmu_io.py pins that attribute).
+orchestrate/fmi/v2.py does; tests/orchestrate/fmi/test_v2.py pins that attribute).
 Nothing of orchestrate is used, so the floor is an independent replay: its trajectory must
 equal the orchestrator's bit for bit (benchmarks/run.py checks it).
 """

@@ -9,7 +9,7 @@ From Python::
     result = run_scenario("scenarios/closed_loop.yaml")      # files + structured array
     result.data["heli.theta"]
 
-For repeated runs on live instances (fmi2Reset between runs)::
+For repeated runs on live instances (reset between runs)::
 
     from orchestrate import Instances, build_system, load_scenario, simulate
     system = build_system(load_scenario("scenarios/closed_loop.yaml"))

@@ -203,3 +203,81 @@ def test_every_module_of_orchestrate_has_a_stage_and_imports_no_later_one() -> N
     assert "orchestrate.run.system" in graph["orchestrate.results.files"]
     assert "orchestrate.fmi.fmu_io" in graph["orchestrate.run.system"]
     assert _stage_violations(graph) == []
+
+
+# ---- the FMI seam --------------------------------------------------------------------------
+
+VERSIONED = ("fmi1", "fmi2", "fmi3", "FMU1", "FMU2", "FMU3")
+VERSIONED_MODULES = ("fmpy.fmi1", "fmpy.fmi2", "fmpy.fmi3")
+
+
+def _docstrings(tree: ast.AST) -> set[int]:
+    """id() of every docstring node (module, class, function)."""
+    out: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                out.add(id(body[0].value))
+    return out
+
+
+def _versioned_names(source: str) -> list[str]:
+    """What a module outside orchestrate/fmi/ must not do: import a version module of fmpy,
+    name an identifier of an FMI version (fmi2DoStep, FMU2Slave, ...), or spell an FMI
+    version's function name in a string (messages take the C names from the version module:
+    ``Instance.call_name``, ``RawCall.name``, ``FmuFailure.function``). Docstrings may name
+    them."""
+    tree = ast.parse(source)
+    docs = _docstrings(tree)
+    found: list[str] = []
+    for node in ast.walk(tree):
+        names: list[str] = []
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+            found += [f"{node.lineno}: import {n}" for n in names
+                      if n.startswith(VERSIONED_MODULES)]
+            names = [a.asname or "" for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if (node.module or "").startswith(VERSIONED_MODULES):
+                found.append(f"{node.lineno}: from {node.module} import ...")
+            names = [a.name for a in node.names] + [a.asname or "" for a in node.names]
+        elif isinstance(node, ast.Name):
+            names = [node.id]
+        elif isinstance(node, ast.Attribute):
+            names = [node.attr]
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names = [node.name]
+        elif isinstance(node, ast.arg):
+            names = [node.arg]
+        elif (isinstance(node, ast.Constant) and isinstance(node.value, str)
+              and id(node) not in docs):
+            found += [f"{getattr(node, 'lineno', '?')}: string {node.value[:40]!r}"
+                      for word in VERSIONED if word in node.value][:1]
+        found += [f"{node.lineno}: {n}" for n in names if n.startswith(VERSIONED)]  # type: ignore[attr-defined]
+    return found
+
+
+def test_the_seam_check_finds_versioned_names() -> None:
+    source = ("from fmpy.fmi2 import FMU2Slave\nimport fmpy.fmi3 as f\n"
+              "x = lib.fmi2DoStep\nif name == 'fmi2DoStep': pass\n"
+              "def f():\n    '''fmi2Reset in a docstring is fine'''\n    return fmi3Status\n")
+    found = _versioned_names(source)
+    assert [f.split(":")[0] for f in found] == ["1", "1", "2", "3", "4", "7"], found
+    assert _versioned_names("import fmpy\nfrom fmpy.util import validate_signal\n"
+                            "x = slave.call_name('DoStep')\n") == []
+
+
+def test_only_orchestrate_fmi_knows_an_fmi_version() -> None:
+    """Nothing outside orchestrate/fmi/ imports fmpy.fmi1/2/3 or names an FMI version's
+    functions or types; the C loop writer takes the C names and types from the version
+    module (Instance.version)."""
+    offenders = {}
+    for name, path in _modules().items():
+        if not name.startswith("orchestrate") or name.startswith("orchestrate.fmi"):
+            continue
+        found = _versioned_names(path.read_text(encoding="utf-8"))
+        if found:
+            offenders[str(path.relative_to(ROOT))] = found
+    assert offenders == {}

@@ -1,7 +1,7 @@
 """Control design on an FMU of a scenario: operating points, linear models and their modes.
 
 * :mod:`orchestrate.control.evaluator`: one FMU instance held at operating points (state
-  derivatives and outputs at (x, u), their Jacobians from fmi2GetDirectionalDerivative or
+  derivatives and outputs at (x, u), their Jacobians from the FMU's directional derivatives or
   central differences), through Model Exchange or Co-Simulation.
 * :mod:`orchestrate.scenario.point`: operating points, their JSON files, and the point a
   scenario starts from.

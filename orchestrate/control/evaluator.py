@@ -5,36 +5,37 @@ The FMU's continuous states are those its ``<ModelStructure><Derivatives>`` list
 derivative names its state); the inputs are its Real inputs, the outputs its Real outputs.
 
 * Model Exchange (preferred when the FMU has it): one instance, initialised once with the
-  scenario's parameters; each point is ``fmi2SetTime``, ``fmi2SetReal`` (inputs),
-  ``fmi2SetContinuousStates``, then ``fmi2GetDerivatives`` and ``fmi2GetReal`` (outputs).
+  scenario's parameters; each point sets the time, the inputs and the continuous states,
+  then gets the derivatives and the outputs.
 * Co-Simulation (only with ``providesDirectionalDerivative``): the states can only be set as
-  start values, so each point is a fresh initialisation (``fmi2Reset``, parameters, states and
-  inputs as start values, ``fmi2ExitInitializationMode``), then ``fmi2GetReal`` of the
-  derivative and output variables.
+  start values, so each point is a fresh initialisation (reset, parameters, states and
+  inputs as start values, exit initialisation mode), then a get of the derivative and
+  output variables.
 
-The Jacobians: one ``fmi2GetDirectionalDerivative`` call per state and per input (seed = unit
+The instance is the version module's ``PointInstance`` (orchestrate.fmi); the names of the
+calls in messages are its C names.
+
+The Jacobians: one directional-derivative call per state and per input (seed = unit
 vector, unknowns = derivatives and outputs) when the FMU provides it, else central differences
 of the evaluations with the step cbrt(eps) * max(1, |v|) (relative error about 1e-10).
 """
 
 from __future__ import annotations
 
-import ctypes
-import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 
 import numpy as np
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from numpy.typing import NDArray
 
-from orchestrate.fmi.fmu_io import FmuModel, Variable, callback_functions, extract, remove_extracted
+from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.fmi.fmu_io import call_name, extract, open_point, remove_extracted
+from orchestrate.fmi.instance import PointLog
 from orchestrate.fmi.names import REAL
 
 FloatArray = NDArray[np.float64]
-FMU_LOG = logging.getLogger("orchestrate.fmu")
 MODEL_EXCHANGE, CO_SIMULATION = "ModelExchange", "CoSimulation"
 ANALYTIC, FINITE_DIFFERENCES = "directional derivatives", "finite differences"
 FD_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)
@@ -62,7 +63,7 @@ class Interface:
     """What linearisation uses of an FMU, and how it gets it."""
 
     kind: str                          # MODEL_EXCHANGE or CO_SIMULATION
-    analytic: bool                     # fmi2GetDirectionalDerivative is used
+    analytic: bool                     # the FMU's directional derivatives are used
     states: tuple[Variable, ...]
     derivatives: tuple[Variable, ...]  # der(states[i]) is derivatives[i]
     inputs: tuple[Variable, ...]
@@ -83,23 +84,16 @@ class Interface:
 def interface(model: FmuModel, finite_differences: bool = False) -> Interface:
     """How the FMU's derivatives and Jacobians can be had; NotLinearizable says why not.
     finite_differences=True ignores the FMU's directional derivatives."""
-    md = model.description
     name = model.path.name
-    pairs: list[tuple[Variable, Variable]] = []
-    for unknown in md.derivatives:
-        der = unknown.variable
-        state = getattr(der, "derivative", None)
-        if der is None or state is None:
-            continue
-        pairs.append((model.variables[state.name], model.variables[der.name]))
+    pairs = [(model.variables[state], model.variables[der]) for state, der in model.states]
     if not pairs:
         raise NotLinearizable(f"{name} has no continuous states (its ModelStructure lists no "
                               "Derivatives)", "trim and linearize need an FMU with continuous "
                                               "states")
-    me, cs = md.modelExchange, md.coSimulation
+    me, cs = model.model_exchange, model.co_simulation
     if me is not None:
-        kind, provides = MODEL_EXCHANGE, bool(me.providesDirectionalDerivative)
-    elif cs is not None and cs.providesDirectionalDerivative:
+        kind, provides = MODEL_EXCHANGE, me.provides_directional_derivative
+    elif cs is not None and cs.provides_directional_derivative:
         kind, provides = CO_SIMULATION, True
         fixed = [s.name for s, _ in pairs if s.initial not in ("exact", "approx")]
         if fixed:
@@ -126,28 +120,6 @@ def interface(model: FmuModel, finite_differences: bool = False) -> Interface:
                      inputs=inputs, outputs=outputs)
 
 
-class _Log:
-    """The instance's log messages, to the logger orchestrate.fmu (debug level: trim and
-    linearize probe points freely); the last problem goes into error messages."""
-
-    def __init__(self, instance: str) -> None:
-        self.instance = instance
-        self.last_problem: str | None = None
-
-    def __call__(self, _env: object, _instance: bytes | None, status: int,
-                 category: bytes | None, message: bytes | None) -> None:
-        text = message.decode("utf-8", errors="replace") if message else ""
-        if status > 0 and text:
-            self.last_problem = text
-        FMU_LOG.debug("[%s] %s: %s", self.instance,
-                      category.decode("utf-8", errors="replace") if category else "", text)
-
-
-def _callbacks(log: _Log) -> tuple[fmi2CallbackFunctions, object]:
-    logger = fmi2CallbackLoggerTYPE(log)
-    return callback_functions(logger), logger
-
-
 SetValues = Sequence[tuple[Variable, object]]
 
 
@@ -164,29 +136,21 @@ class Evaluator:
         self.time = time
         point_vars = {v.name for v in (*iface.states, *iface.inputs)}
         self.values = [(v, x) for v, x in values if v.name not in point_vars]
-        self._log = _Log(instance_name)
-        self._callbacks, self._logger = _callbacks(self._log)
+        self._log = PointLog(instance_name)
         self._folder: Path | None = extract(model)
         self._x_vr = [v.vr for v in iface.states]
         self._u_vr = [v.vr for v in iface.inputs]
         self._dx_vr = [v.vr for v in iface.derivatives]
         self._y_vr = [v.vr for v in iface.outputs]
         self._initialised = False
-        md = model.description
-        fmu_class: type[FMU2Model] | type[FMU2Slave]
-        if iface.kind == MODEL_EXCHANGE:
-            fmu_class, identifier = FMU2Model, md.modelExchange.modelIdentifier
-        else:
-            fmu_class, identifier = FMU2Slave, md.coSimulation.modelIdentifier
-        self.fmu = fmu_class(guid=model.guid, unzipDirectory=str(self._folder),
-                             modelIdentifier=identifier, instanceName=instance_name)
         try:
-            self.fmu.instantiate(visible=False, callbacks=self._callbacks, loggingOn=True)
+            self.fmu = open_point(model, self._folder, instance_name,
+                                  iface.kind == MODEL_EXCHANGE, self._log)
         except Exception:
-            self.fmu.freeLibrary()
             remove_extracted(self._folder)
             self._folder = None
-            raise EvaluationError(self._said("fmi2Instantiate failed")) from None
+            raise EvaluationError(self._said(
+                f"{call_name(model, 'Instantiate')} failed")) from None
         self._live = True
 
     def __enter__(self) -> Evaluator:
@@ -199,10 +163,7 @@ class Evaluator:
     def close(self) -> None:
         if self._live:
             self._live = False
-            try:
-                self.fmu.freeInstance()
-            except Exception:  # pragma: no cover - freeing never reports to the caller
-                self.fmu.freeLibrary()
+            self.fmu.free()
         if self._folder is not None:
             remove_extracted(self._folder)
             self._folder = None
@@ -219,64 +180,62 @@ class Evaluator:
         except Exception:
             raise EvaluationError(self._said(f"{what} failed")) from None
 
+    def _name(self, function: str) -> str:
+        return self.fmu.call_name(function)
+
     def _set_real(self, vrs: list[int], values: FloatArray, what: str) -> None:
         if vrs:
-            self._call(what, lambda: self.fmu.setReal(vrs, [float(v) for v in values]))
+            self._call(what, lambda: self.fmu.set_real(vrs, [float(v) for v in values]))
 
     def _set_values(self) -> None:
-        setters = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger,
-                   "Boolean": self.fmu.setBoolean, "String": self.fmu.setString}
         for var, value in self.values:
             try:
                 self._call(f"setting {var.name} = {value!r}",
-                           lambda var=var, value=value: setters[var.type]([var.vr], [value]))
+                           lambda var=var, value=value: self.fmu.set_value(var, value))
             except EvaluationError as exc:
                 raise SetupError(str(exc)) from None
 
     def _initialise(self, x: FloatArray, u: FloatArray) -> None:
         fmu = self.fmu
         if self._initialised:
-            self._call("fmi2Reset", fmu.reset)
-        self._call("fmi2SetupExperiment",
-                   lambda: fmu.setupExperiment(tolerance=None, startTime=self.time))
+            self._call(self._name("Reset"), fmu.reset)
+        self._call(self._name("SetupExperiment"), lambda: fmu.setup(self.time))
         self._set_values()
         settable = [i for i, v in enumerate(self.iface.states) if v.settable_before_init]
         self._set_real([self._x_vr[i] for i in settable], x[settable], "setting the states")
         self._set_real(self._u_vr, u, "setting the inputs")
-        self._call("fmi2EnterInitializationMode", fmu.enterInitializationMode)
-        self._call("fmi2ExitInitializationMode", fmu.exitInitializationMode)
+        self._call(self._name("EnterInitializationMode"), fmu.enter_initialization)
+        self._call(self._name("ExitInitializationMode"), fmu.exit_initialization)
         self._initialised = True
-        if isinstance(fmu, FMU2Model):
+        if fmu.model_exchange:
             for _ in range(100):  # event iteration at the start time
-                needed, *_rest = self._call("fmi2NewDiscreteStates", fmu.newDiscreteStates)
-                if not needed:
+                if not self._call(self._name("NewDiscreteStates"), fmu.new_discrete_states):
                     break
-            self._call("fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+            self._call(self._name("EnterContinuousTimeMode"), fmu.enter_continuous_time_mode)
 
     def _at(self, x: FloatArray, u: FloatArray) -> None:
         """Bring the instance to the point (x, u)."""
         fmu = self.fmu
-        if not isinstance(fmu, FMU2Model):
+        if not fmu.model_exchange:
             self._initialise(x, u)
             return
         if not self._initialised:
             self._initialise(x, u)
-        self._call("fmi2SetTime", lambda: fmu.setTime(self.time))
+        self._call(self._name("SetTime"), lambda: fmu.set_time(self.time))
         self._set_real(self._u_vr, u, "setting the inputs")
-        states = (ctypes.c_double * len(x))(*[float(v) for v in x])
-        self._call("fmi2SetContinuousStates", lambda: fmu.setContinuousStates(states, len(x)))
+        self._call(self._name("SetContinuousStates"), lambda: fmu.set_states(list(x)))
 
     def _read(self) -> tuple[FloatArray, FloatArray]:
         fmu = self.fmu
         n = len(self._x_vr)
-        if isinstance(fmu, FMU2Model):
-            buffer = (ctypes.c_double * n)()
-            self._call("fmi2GetDerivatives", lambda: fmu.getDerivatives(buffer, n))
-            dx = np.array(buffer[:], dtype=np.float64)
+        if fmu.model_exchange:
+            dx = np.array(self._call(self._name("GetDerivatives"), lambda: fmu.derivatives(n)),
+                          dtype=np.float64)
         else:
-            dx = np.array(self._call("fmi2GetReal (derivatives)",
-                                     lambda: fmu.getReal(self._dx_vr)), dtype=np.float64)
-        y = np.array(self._call("fmi2GetReal (outputs)", lambda: fmu.getReal(self._y_vr))
+            dx = np.array(self._call(self._name("GetReal") + " (derivatives)",
+                                     lambda: fmu.get_real(self._dx_vr)), dtype=np.float64)
+        y = np.array(self._call(self._name("GetReal") + " (outputs)",
+                                lambda: fmu.get_real(self._y_vr))
                      if self._y_vr else [], dtype=np.float64)
         return dx, y
 
@@ -300,9 +259,8 @@ class Evaluator:
             unknowns = self._dx_vr + self._y_vr
             for j, known in enumerate(self._x_vr + self._u_vr):
                 columns[:, j] = self._call(
-                    "fmi2GetDirectionalDerivative",
-                    lambda known=known: self.fmu.getDirectionalDerivative(unknowns, [known],
-                                                                          [1.0]))
+                    self._name("GetDirectionalDerivative"),
+                    lambda known=known: self.fmu.directional_derivative(unknowns, known))
         else:
             z = np.concatenate([x, u])
             for j in range(nx + nu):

@@ -1,7 +1,7 @@
 """Linearisation of an instance at an operating point: dx = A dx + B du, dy = C dx + D du.
 
 The point is an operating-point file (orchestrate.scenario.point) or the scenario's starting
-point (orchestrate.control.target). The matrices come from fmi2GetDirectionalDerivative, or
+point (orchestrate.control.target). The matrices come from the FMU's directional derivatives, or
 central differences when the FMU provides none. With discrete=True, the zero-order-hold
 discretisation at the scenario's communication step h: [[Ad, Bd], [0, I]] = expm([[A, B],
 [0, 0]] h), Cd = C, Dd = D (the inputs held over each step, as the master holds them).

@@ -25,7 +25,7 @@ from orchestrate.control.evaluator import (
     interface,
 )
 from orchestrate.errors import Location, UserError, close_matches
-from orchestrate.fmi.fmu_io import Variable
+from orchestrate.fmi.description import Variable
 from orchestrate.run.checks import declared_variables
 from orchestrate.run.system import InstanceDef, System, build_system
 from orchestrate.scenario.load import load_scenario

@@ -246,6 +246,6 @@ def format_trim(result: TrimResult) -> str:
 
 
 def _provides(target: Target) -> bool:
-    md = target.definition.model.description
-    interface_md = md.modelExchange if target.iface.kind == "ModelExchange" else md.coSimulation
-    return bool(interface_md.providesDirectionalDerivative)
+    model = target.definition.model
+    caps = model.model_exchange if target.iface.kind == "ModelExchange" else model.co_simulation
+    return caps is not None and caps.provides_directional_derivative

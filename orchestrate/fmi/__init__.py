@@ -3,10 +3,19 @@
 In: an .fmu file. Out: its version-free description (variables with causality, variability,
 type, unit and declared range; capability flags; the default experiment) and live instances
 the master drives through one interface (set and get by type, step, save and restore the
-FMU state, terminate, status and log).
+FMU state, terminate, status and log), with the C names and types of the step-loop
+functions for the loop writers.
 
-names    FMI statuses (``Status``), an instance's life cycle (``SlaveState``), variable
-         types, ``FmuFailure``
-fmu_io   fmpy: the model description, extraction, instances, raw calls, logging
-info     an FMU's interface table (``orchestrate info``)
+names        statuses (``Status``), an instance's life cycle (``SlaveState``), variable
+             types, ``FmuFailure``: version-free
+description  the version-free model description: ``read_model`` -> ``FmuModel`` (``Variable``,
+             ``Declared`` ranges, ``Capabilities``, ``DefaultExperiment``)
+instance     the version-free interface: ``Instance`` (co-simulation), ``PointInstance``
+             (trim, linearize), ``RawCalls`` and ``Version`` (C names and types), the log
+fmu_io       the thin dispatch: extraction, and the version module that makes the instances
+v2           FMI 2.0 on fmpy.fmi2 (the only module here that imports it)
+info         an FMU's interface table (``orchestrate info``)
+
+Nothing outside this package imports fmpy's version modules or names an FMI version's
+functions (tests/test_structure.py).
 """

@@ -1,9 +1,11 @@
-"""FMI 2.0 names the master works with: the status of a call, the state of a slave (an
-instance, as the master tracks it), and the variable types.
+"""The version-free names the master works with: the status of a call, the state of an
+instance (as the master tracks it), the variable types, and the failure of a call.
 
-``Status`` mirrors ``fmi2Status`` (fmi2FunctionTypes.h); a call failed when its status is
-worse than Warning. ``SlaveState`` is the part of the FMI 2.0 co-simulation state machine
-(FMI 2.0, 4.2.4) that decides which calls the master may still make on an instance.
+``Status`` has the values of the FMI status codes (the same in FMI 2.0 and 3.0: OK, Warning,
+Discard, Error, Fatal; Pending only in 2.0); a call failed when its status is worse than
+Warning. ``SlaveState`` is the part of the co-simulation state machine that decides which
+calls the master may still make on an instance. The C names of the calls (``FmuFailure.
+function``) come from the version module that made them (orchestrate.fmi.v2).
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from __future__ import annotations
 from enum import Enum, IntEnum
 
 REAL, INTEGER, BOOLEAN, STRING = "Real", "Integer", "Boolean", "String"
+ENUMERATION = "Enumeration"
 
 
 class Status(IntEnum):
-    """fmi2Status."""
+    """The status code of an FMI call."""
 
     OK = 0
     WARNING = 1
@@ -31,7 +34,7 @@ class Status(IntEnum):
 
 FAILED_ABOVE = Status.WARNING
 """A call failed when its status is greater than this: Discard, Error, Fatal, and Pending
-(the master never runs fmi2DoStep asynchronously, so Pending is no valid answer)."""
+(the master never steps asynchronously, so Pending is no valid answer)."""
 
 
 def failed(status: int) -> bool:
@@ -39,7 +42,7 @@ def failed(status: int) -> bool:
 
 
 def as_status(status: int) -> Status | int:
-    """The Status of a code an FMU returned (the bare code when it is none of fmi2Status)."""
+    """The Status of a code an FMU returned (the bare code when it is no status)."""
     try:
         return Status(status)
     except ValueError:
@@ -47,7 +50,7 @@ def as_status(status: int) -> Status | int:
 
 
 def status_name(status: int) -> str:
-    """The standard's name of a status, or 'status N' for a value outside fmi2Status."""
+    """The standard's name of a status, or 'status N' for a value that is none."""
     try:
         return Status(status).label
     except ValueError:
@@ -57,15 +60,15 @@ def status_name(status: int) -> str:
 class SlaveState(Enum):
     """Where an instance is in its life cycle, as far as the master's calls go."""
 
-    CREATED = "created"                  # FMU2Slave made, fmi2Instantiate not yet returned
-    INSTANTIATED = "instantiated"        # after fmi2Instantiate or fmi2Reset
-    INITIALIZATION = "initialization"    # fmi2EnterInitializationMode
-    STEPPING = "stepping"                # fmi2ExitInitializationMode: slaveInitialized
+    CREATED = "created"                  # library loaded, Instantiate not yet returned
+    INSTANTIATED = "instantiated"        # after Instantiate or Reset
+    INITIALIZATION = "initialization"    # EnterInitializationMode
+    STEPPING = "stepping"                # ExitInitializationMode: initialised, stepping
     DISCARDED = "discarded"              # a call returned Discard: terminate still allowed
     ERROR = "error"                      # a call returned Error: reset or free only
     FATAL = "fatal"                      # a call returned Fatal: only the library is unloaded
-    TERMINATED = "terminated"            # fmi2Terminate
-    FREED = "freed"                      # fmi2FreeInstance (or the library unloaded)
+    TERMINATED = "terminated"            # Terminate
+    FREED = "freed"                      # FreeInstance (or the library unloaded)
 
     @classmethod
     def after(cls, status: int) -> SlaveState | None:
@@ -102,7 +105,7 @@ class FmuFailure(Exception):
         text = (f"{self.instance}: {self.function} at t = {self.time!r} returned "
                 f"{status_name(self.status)}{said}")
         if self.status == PENDING:
-            text += ("; asynchronous steps are not supported: orchestrate calls fmi2DoStep "
+            text += (f"; asynchronous steps are not supported: orchestrate calls {self.function} "
                      "synchronously (canRunAsynchronuously is not used) and does not wait "
                      "for a pending step")
         return text + (f"; {self.note}" if self.note else "")

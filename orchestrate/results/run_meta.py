@@ -47,7 +47,7 @@ def system_meta(system: System) -> dict[str, Any]:
 
 def provenance_meta(system: System) -> dict[str, object]:
     fmus = [fmu_entry(name, inst.model.path, inst.model.model_name, inst.model.guid,
-                      getattr(inst.model.description, "generationTool", None))
+                      inst.model.generation_tool)
             for name, inst in system.instances.items()]
     return provenance(fmus, system.scenario.file)
 

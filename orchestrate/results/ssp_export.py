@@ -19,7 +19,7 @@ import numpy as np
 from lxml import etree
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import Variable
+from orchestrate.fmi.description import Variable
 from orchestrate.run.system import System, build_system
 from orchestrate.scenario.schema import Scenario
 from orchestrate.scenario.ssp.annotation import write_annotation
@@ -104,7 +104,7 @@ def _unit_definitions(system: System, used: set[str]) -> dict[str, Any]:
     two FMUs define one name differently."""
     found: dict[str, tuple[Any, str]] = {}
     for inst in system.instances.values():
-        for unit in inst.model.description.unitDefinitions:
+        for unit in inst.model.unit_definitions:
             if unit.name not in used:
                 continue
             if unit.name in found:

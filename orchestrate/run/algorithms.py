@@ -4,7 +4,7 @@ Communication points are t_k = start + k * step, computed from the integer k. Pe
 step from t_k:
 
 * Gauss-Seidel: the instances step one after another in the system's order; just before its
-  fmi2DoStep each instance gets its inputs from the latest outputs (instances stepped earlier
+  step each instance gets its inputs from the latest outputs (instances stepped earlier
   in this macro step already show their values at t_k+1), and right after it its outputs are
   read.
 * Jacobi (libcosim's fixed-step algorithm): every instance gets its inputs from the outputs
@@ -18,8 +18,8 @@ time) and hold until its next step is over: libcosim's decimation. Stimuli are s
 t_k (zero-order hold) in both algorithms.
 
 The step loop is generated for each plan (loop.py); this module emits its part of a macro
-step: per instance the copies of its inputs and its fmi2Set<T> calls, its fmi2DoStep, its
-fmi2Get<T> calls, each guarded by the instance's step multiple, in the algorithm's order.
+step: per instance the copies of its inputs and its set calls (one per type), its step, its
+get calls, each guarded by the instance's step multiple, in the algorithm's order.
 Values move between ctypes views of the buses one by one; sets of more than COPY_LIMIT
 values gather them from the output bus with one ``ndarray.take`` (stimuli among them are
 then staged into the output bus first, staging.py).
@@ -65,7 +65,8 @@ def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     h_c = w.bind(f"h{i}", inst.h)
     if inst.multiple != 1:   # the last step of a multiple may end at the stop time
         h_c = w.step_size(h_c, inst.k_last_full)
-    w.checked_call(indent, i, "fmi2DoStep", w.bind(f"step{i}", inst.slave.raw.do_step),
+    do_step = inst.slave.raw.do_step
+    w.checked_call(indent, i, do_step.name, w.bind(f"step{i}", do_step.function),
                    [comp, w.time, h_c, w.true])
 
 

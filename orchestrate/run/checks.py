@@ -25,11 +25,10 @@ import difflib
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import FmuModel
+from orchestrate.fmi.description import Declared, FmuModel
 
 Value = bool | int | float | str
 
@@ -37,56 +36,9 @@ REAL, INTEGER, BOOLEAN, STRING, ENUMERATION = (
     "Real", "Integer", "Boolean", "String", "Enumeration")
 
 
-@dataclass(frozen=True)
-class Declared:
-    """What a model description declares about the values of one variable."""
-
-    type: str                              # Real, Integer, Boolean, String, Enumeration
-    min: float | None = None
-    max: float | None = None
-    type_name: str | None = None           # the declared type (Enumeration: its name)
-    items: tuple[tuple[str, int], ...] = ()   # Enumeration: (item name, value)
-
-
-def _number(text: object) -> float | None:
-    if text is None or text == "":
-        return None
-    try:
-        return float(str(text))
-    except ValueError:
-        return None
-
-
-def declared(model: FmuModel) -> dict[str, Declared]:
-    """Name -> declared type, range and Enumeration items of every variable of the model."""
-    out: dict[str, Declared] = {}
-    for mv in model.description.modelVariables:
-        kind = str(mv.type)
-        dtype = getattr(mv, "declaredType", None)
-        lo = _number(getattr(mv, "min", None))
-        hi = _number(getattr(mv, "max", None))
-        if dtype is not None:
-            lo = _number(getattr(dtype, "min", None)) if lo is None else lo
-            hi = _number(getattr(dtype, "max", None)) if hi is None else hi
-        items: tuple[tuple[str, int], ...] = ()
-        if kind == ENUMERATION and dtype is not None:
-            items = tuple((str(item.name), int(item.value)) for item in dtype.items)
-        out[str(mv.name)] = Declared(kind, lo, hi, None if dtype is None else str(dtype.name),
-                                     items)
-    return out
-
-
-_CACHE: dict[int, tuple[object, dict[str, Declared]]] = {}
-
-
 def declared_variables(model: FmuModel) -> dict[str, Declared]:
-    """declared(model), computed once per model description."""
-    key = id(model.description)
-    hit = _CACHE.get(key)
-    if hit is None or hit[0] is not model.description:
-        hit = (model.description, declared(model))
-        _CACHE[key] = hit
-    return hit[1]
+    """Name -> declared type, range and Enumeration items of every variable of the model."""
+    return model.declared
 
 
 def _range_text(d: Declared) -> str:
@@ -169,18 +121,18 @@ def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
     """UserError for a flag the run would violate (see the module docstring)."""
     by_file: dict[object, list[Use]] = {}
     for use in uses:
-        cs = use.model.description.coSimulation
+        cs = use.model.co_simulation
         fmu = use.model.path.name
-        if cs is None:   # pragma: no cover - fmu_io refuses Model Exchange-only FMUs
+        if cs is None:   # pragma: no cover - read_model refuses Model Exchange-only FMUs
             continue
-        if cs.needsExecutionTool:
+        if cs.needs_execution_tool:
             raise UserError(f"instance {use.name!r}: {fmu} declares needsExecutionTool=\"true\" "
                             f"(it runs only inside the tool it was exported from); orchestrate "
                             f"does not start that tool", use.where,
                             "export the FMU as a standalone co-simulation FMU (its own solver, "
                             "no tool at run time)")
         n = use.step_multiple
-        if not cs.canHandleVariableCommunicationStepSize and n > 1 and n_steps % n:
+        if not cs.can_handle_variable_step and n > 1 and n_steps % n:
             last = (n_steps % n) * step
             raise UserError(f"instance {use.name!r}: {fmu} cannot vary its communication step "
                             f"(canHandleVariableCommunicationStepSize=\"false\"), but with "

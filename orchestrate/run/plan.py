@@ -4,9 +4,9 @@ per FMU and type, the stimulus slots, the recorder; and the FMI initialisation s
 Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
 
 * output bus (Real: float64, Integer/Boolean: int32): slot 0 of the Real bus is the time,
-  then each instance's region that its fmi2Get<T> fills in one call (connection sources and
+  then each instance's region that its get of type T fills in one call (connection sources and
   recorded variables), then one slot per stimulus;
-* input bus: each instance's region that its fmi2Set<T> sends in one call (inputs set by the
+* input bus: each instance's region that its set of type T sends in one call (inputs set by the
   master), gathered from the output bus (connection sources and stimulus slots alike).
 
 Per kind the output bus and the input bus are the two halves of one array (the recorder's
@@ -23,7 +23,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.fmi.fmu_io import C_TRUE, RawFunction, Slave, Variable
+from orchestrate.fmi.description import Variable
+from orchestrate.fmi.instance import Instance, RawFunction
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
@@ -36,10 +37,10 @@ CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
 
 
 class SetCall(NamedTuple):
-    """One prepared fmi2Set<T> of an instance: the values it sends sit in the input bus
+    """One prepared set of type T of an instance: the values it sends sit in the input bus
     at slots lo, lo+1, ...; each is gathered from an output-bus slot (`sources`)."""
 
-    name: str                            # "fmi2SetReal", ...
+    name: str                            # its C name (from the version module)
     function: RawFunction
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
@@ -52,9 +53,9 @@ class SetCall(NamedTuple):
 
 
 class GetCall(NamedTuple):
-    """One prepared fmi2Get<T> of an instance, into its region of the output bus."""
+    """One prepared get of type T of an instance, into its region of the output bus."""
 
-    name: str                            # "fmi2GetReal", ...
+    name: str                            # its C name (from the version module)
     function: RawFunction
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
@@ -69,7 +70,7 @@ def _bus(kind: str) -> str:
 class InstancePlan:
     index: int
     name: str
-    slave: Slave
+    slave: Instance
     sets: tuple[SetCall, ...]
     gets: tuple[GetCall, ...]
     multiple: int
@@ -80,9 +81,8 @@ class InstancePlan:
         self.slave.check(name, status, t)
 
     def do_step(self, t: float, h: float) -> None:
-        """fmi2DoStep(t, h) outside the step loop (a retried step)."""
-        self.check("fmi2DoStep", self.slave.raw.do_step(
-            self.slave.component, ctypes.c_double(t), ctypes.c_double(h), C_TRUE), t)
+        """The step t -> t + h outside the step loop (a retried step)."""
+        self.slave.step(t, h)
 
     def set_inputs(self, buses: dict[tuple[str, str], NDArray[np.generic]], t: float) -> None:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
@@ -186,7 +186,7 @@ def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
     return lay.out_slot[driver.src]
 
 
-def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
+def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
     calls: list[SetCall] = []
     for kind in TYPES:
@@ -197,8 +197,9 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
         lo = lay.in_slot[refs[0]]
         bus_in = buses[(POST, _bus(kind))]
         sources = tuple(_source_slot(system, lay, r) for r in refs)
+        raw = slave.raw.set[kind]
         calls.append(SetCall(
-            name=f"fmi2Set{kind}", function=slave.raw.set[kind],
+            name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
             n=ctypes.c_size_t(len(refs)), pointer=_pointer(bus_in, lo), kind=_bus(kind),
             lo=lo, sources=sources, source_index=np.array(sources, dtype=np.intp),
@@ -206,7 +207,7 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
     return tuple(calls)
 
 
-def _get_calls(lay: _Layout, name: str, slave: Slave,
+def _get_calls(lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[GetCall, ...]:
     calls: list[GetCall] = []
     for kind in TYPES:
@@ -214,8 +215,9 @@ def _get_calls(lay: _Layout, name: str, slave: Slave,
         if not variables:
             continue
         lo = lay.out_slot[VarRef(name, variables[0].name)]
+        raw = slave.raw.get[kind]
         calls.append(GetCall(
-            name=f"fmi2Get{kind}", function=slave.raw.get[kind],
+            name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
             n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo)))
     return tuple(calls)
@@ -309,7 +311,7 @@ def build_plan(system: System, live: Instances) -> Plan:
 
 
 def initialize(plan: Plan, values: dict[str, list[tuple[Variable, ScalarValue]]]) -> None:
-    """FMI 2.0 initialisation of every instance: set up the experiment, set parameters and
+    """The initialisation of every instance: set up the experiment, set parameters and
     start values, initialisation mode, one pass in Gauss-Seidel order setting inputs
     (connections and stimuli at the start time) and getting outputs, exit, outputs again."""
     system = plan.system

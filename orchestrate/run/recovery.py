@@ -2,12 +2,12 @@
 (requested termination), or it refused the step (Discard) and the whole system is rolled
 back and the step retried in halves.
 
-* **Requested termination** (FMI 2.0, 4.2.3): fmi2DoStep returns fmi2Discard and
-  fmi2GetBooleanStatus(fmi2Terminated) is true. The run ends at that communication point
-  as a success (``Termination``).
+* **Requested termination**: the step returns Discard and the instance says it ended the
+  simulation (``Instance.terminated``; FMI 2.0, 4.2.3: the Boolean status Terminated). The
+  run ends at that communication point as a success (``Termination``).
 * **Discard without termination**: when every instance can get and set its FMU state and
   can vary its communication step, and no instance has a step multiple, every chunk of the
-  step loop starts at a checkpoint (fmi2GetFMUstate of every instance and a copy of the
+  step loop starts at a checkpoint (the FMU state of every instance and a copy of the
   value buses). A discarded macro step k rolls the system back to the checkpoint, replays the
   steps before k (the FMUs are deterministic; their log messages are not repeated), then
   runs macro step k as 2, 4, ... 2**MAX_DEPTH substeps of the algorithm (data exchanged and
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.fmi.fmu_io import FMU_LOG
+from orchestrate.fmi.instance import FMU_LOG
 from orchestrate.fmi.names import FmuFailure, Status
 from orchestrate.run.algorithms import macro_step
 from orchestrate.run.loop.loopsource import Replay, StepFailed
@@ -47,33 +47,36 @@ class Termination:
     instance: str
     time: float
     last_successful_time: float | None
+    said: str = "its step returned Discard and it ended the simulation"   # in the FMI's words
 
     def __str__(self) -> str:
         lst = ("" if self.last_successful_time is None
                else f"; its last successful time {self.last_successful_time!r}")
-        return (f"{self.instance} ended the simulation at t = {self.time!r} (fmi2DoStep "
-                f"returned Discard with fmi2Terminated = true{lst})")
+        return (f"{self.instance} ended the simulation at t = {self.time!r} ({self.said}"
+                f"{lst})")
 
 
 def termination(plan: Plan, failed: StepFailed) -> Termination | None:
     """The termination a failed call in the step loop means, if it means one."""
-    if failed.status != Status.DISCARD or failed.function != "fmi2DoStep":
-        return None
     slave = plan.instances[failed.index].slave
+    if failed.status != Status.DISCARD or not slave.is_step(failed.function):
+        return None
     if not slave.terminated():
         return None
-    return Termination(slave.name, plan.system.time(failed.k), slave.last_successful_time())
+    return Termination(slave.name, plan.system.time(failed.k), slave.last_successful_time(),
+                       slave.termination_said)
 
 
 def retry_blocker(system: System) -> str | None:
     """Why a discarded step of the system cannot be retried (None: it can)."""
     for name, inst in system.instances.items():
-        cs = inst.model.description.coSimulation
+        cs = inst.model.capabilities
+        assert cs is not None
         fmu = inst.model.path.name
-        if not cs.canGetAndSetFMUstate:
+        if not cs.can_get_and_set_state:
             return (f"instance {name!r} ({fmu}) cannot get and set its FMU state "
                     f"(canGetAndSetFMUstate=\"false\"), so the system cannot be rolled back")
-        if not cs.canHandleVariableCommunicationStepSize:
+        if not cs.can_handle_variable_step:
             return (f"instance {name!r} ({fmu}) cannot vary its communication step "
                     f"(canHandleVariableCommunicationStepSize=\"false\")")
         if inst.step_multiple != 1:
@@ -106,7 +109,8 @@ class Recovery:
             try:
                 self.states[inst.index] = inst.slave.get_state(self.states.get(inst.index))
             except FmuFailure as exc:   # it said it could; the run goes on without retries
-                self.blocker = f"fmi2GetFMUstate of {inst.name!r} failed ({exc})"
+                self.blocker = (f"{inst.slave.call_name('GetFMUstate')} of {inst.name!r} "
+                                f"failed ({exc})")
                 LOG.warning("%s: discarded steps will not be retried", self.blocker)
                 return
         self.whole = {kind: bus.copy() for kind, bus in self.plan.recorder.whole.items()}
@@ -128,15 +132,16 @@ class Recovery:
         system is then at t_k+1 with the step recorded). False when it is no discarded
         step, the system cannot be retried, or every depth was discarded (the system is
         then at t_k)."""
-        if (self.blocker is not None or failed.status != Status.DISCARD
-                or failed.function != "fmi2DoStep" or termination(self.plan, failed)):
-            return False
         plan, system = self.plan, self.plan.system
-        k, slave = failed.k, plan.instances[failed.index].slave
+        slave = plan.instances[failed.index].slave
+        if (self.blocker is not None or failed.status != Status.DISCARD
+                or not slave.is_step(failed.function) or termination(plan, failed)):
+            return False
+        k = failed.k
         t, h = system.time(k), system.step
-        LOG.info("%s: fmi2DoStep from t = %r (h = %r) returned Discard (last successful time "
+        LOG.info("%s: %s from t = %r (h = %r) returned Discard (last successful time "
                  "%r); the system is rolled back to t = %r and the step retried in halves",
-                 slave.name, t, h, slave.last_successful_time(), t)
+                 slave.name, failed.function, t, h, slave.last_successful_time(), t)
         at_failure = {kind: bus.copy() for kind, bus in plan.recorder.whole.items()}
         self._restore()
         if k > self.k0:   # replay the chunk up to the failed step
@@ -164,7 +169,8 @@ class Recovery:
                 if termination(plan, again):     # it ends the run: keep it as it said so
                     self._buses(at_failure)
                     raise again from None
-                if exc.status != Status.DISCARD or exc.function != "fmi2DoStep":
+                if (exc.status != Status.DISCARD
+                        or not plan.instances[index].slave.is_step(exc.function)):
                     self._restore()
                     self._buses(at_failure)
                     raise again from None

@@ -94,7 +94,7 @@ def simulate(system: System, live: Instances,
              overrides: Mapping[str, ScalarValue] | None = None,
              progress: bool = False, pacer: Pacer | None = None, loop: str = "c"
              ) -> RunData:
-    """One run of an already validated system on live instances (fmi2Reset first when the
+    """One run of an already validated system on live instances (reset first when the
     instances ran before). overrides: {'inst.var': value} for parameters and start values.
     An FMU failure does not raise: the rows up to the last completed communication point
     are returned with RunData.failure set. pacer: hold every communication point to the
@@ -149,8 +149,9 @@ def simulate(system: System, live: Instances,
         ended = termination(plan, exc)
         if ended is None:
             failure = plan.failure(exc)
-            if exc.status == Status.DISCARD and exc.function == "fmi2DoStep":
-                lst = plan.instances[exc.index].slave.last_successful_time()
+            slave = plan.instances[exc.index].slave
+            if exc.status == Status.DISCARD and slave.is_step(exc.function):
+                lst = slave.last_successful_time()
                 failure.note = ("" if lst is None else f"its last successful time {lst!r}; ") + (
                     f"not retried: {recovery.blocker}" if recovery.blocker
                     else f"discarded also with {2 ** MAX_DEPTH} substeps")

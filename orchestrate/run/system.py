@@ -1,7 +1,7 @@
 """The system a scenario describes: FMU instances, their variables, the connections (the
 graph algorithms are orchestrate.run.graph) and the one reader of instance.variable names,
 everything checked before a run; and the live instances that runs use (instantiated once,
-fmi2Reset between runs).
+reset between runs).
 """
 
 from __future__ import annotations
@@ -14,18 +14,16 @@ from pathlib import Path
 from types import TracebackType
 
 from orchestrate.errors import Location, UserError, close_matches
-from orchestrate.fmi.fmu_io import (
-    STRING,
+from orchestrate.fmi.description import (
     FmuFileError,
     FmuModel,
-    Slave,
     Variable,
-    extract,
     read_model,
-    remove_extracted,
     variable_hint,
 )
-from orchestrate.fmi.names import FmuFailure
+from orchestrate.fmi.fmu_io import extract, open_instance, remove_extracted
+from orchestrate.fmi.instance import Instance
+from orchestrate.fmi.names import STRING, FmuFailure
 from orchestrate.run.checks import (
     Use,
     check_capabilities,
@@ -483,14 +481,14 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
 
 
 class Instances:
-    """The instantiated FMUs of a system, kept alive across runs (fmi2Reset in between).
+    """The instantiated FMUs of a system, kept alive across runs (reset in between).
 
     Use as a context manager, or call close(). Files are extracted once per FMU file (once per
     instance for FMUs that can be instantiated only once per process)."""
 
     def __init__(self, system: System):
         self.system = system
-        self.slaves: dict[str, Slave] = {}
+        self.slaves: dict[str, Instance] = {}
         self._folders: list[Path] = []
         self.runs = 0
         shared: dict[Path, Path] = {}
@@ -503,7 +501,7 @@ class Instances:
                     shared.setdefault(model.path, folder)
                 else:
                     folder = shared[model.path]
-                self.slaves[name] = Slave(model, name, folder)
+                self.slaves[name] = open_instance(model, name, folder)
         except BaseException:
             self.close()
             raise
@@ -516,14 +514,14 @@ class Instances:
         self.close()
 
     def prepare_run(self) -> None:
-        """Bring every instance back to the instantiated state (fmi2Reset after a run)."""
+        """Bring every instance back to the instantiated state (reset after a run)."""
         if self.runs:
             for slave in self.slaves.values():
                 slave.reset()
         self.runs += 1
 
     def terminate(self, time: float) -> list[FmuFailure]:
-        """fmi2Terminate on every instance that allows it; failures are returned."""
+        """Terminate every instance that allows it; failures are returned."""
         problems: list[FmuFailure] = []
         for slave in self.slaves.values():
             try:

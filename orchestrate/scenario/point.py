@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrate.errors import Location, UserError, close_matches
-from orchestrate.fmi.fmu_io import FmuModel, Variable
+from orchestrate.fmi.description import FmuModel, Variable
 
 
 @dataclass

@@ -73,8 +73,9 @@ class Experiment(Strict):
     stop: float = Field(description="stop time in seconds (a number greater than start)")
     step: float = Field(gt=0, description="communication step in seconds (a number > 0)")
     tolerance: float | None = Field(
-        None, gt=0, lt=1, description="relative tolerance passed to fmi2SetupExperiment "
-                                      "(a number in (0, 1); omit to let each FMU choose)")
+        None, gt=0, lt=1, description="relative tolerance passed to every FMU's "
+                                      "experiment setup (a number in (0, 1); omit to let "
+                                      "each FMU choose)")
 
 
 ResultFormat = Literal["csv", "parquet", "mat"]

@@ -3,13 +3,13 @@
 What a worker gets is a :class:`Job`, scattered once to every worker: the validated system
 (pickled; its FMU paths are the client's) and the bytes of each FMU file, keyed by their
 SHA-256. A worker process writes each FMU once into its own temporary folder, builds the
-system on those copies and keeps the instances alive across runs and batches (fmi2Reset
+system on those copies and keeps the instances alive across runs and batches (reset
 between runs); a new job (another sweep) replaces them. So nothing depends on a path that
 exists only on the client's machine.
 
 A task is a batch of runs; each returns its records keyed by run index, so a batch that
 dask runs again (its worker died) gives the same records, and the client keeps one record
-per run index. Every run is deterministic (fixed seeds, fmi2Reset), so which worker runs it
+per run index. Every run is deterministic (fixed seeds, resets), so which worker runs it
 and in which order does not change its result.
 
 dask is imported inside the functions that need it: ``--workers 0`` runs without it.
@@ -244,7 +244,7 @@ class _Worker:
             try:
                 data = simulate(self.system, live, overrides=run.values, loop=job.loop)
             except FmuFailure as exc:
-                # fmi2Reset failed (e.g. after Fatal): new instances, then the run once more
+                # the reset failed (e.g. after Fatal): new instances, then the run once more
                 self.close()
                 if attempt == 2:
                     return RunRecord(run.index, "error", str(exc),

@@ -9,14 +9,14 @@ from pathlib import Path
 import pytest
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import read_model
+from orchestrate.fmi.description import read_model
 from orchestrate.run.checks import (
     Use,
     available_memory,
     check_capabilities,
     check_result_size,
     check_value,
-    declared,
+    declared_variables,
 )
 from tests.data.orchestrate import helpers
 
@@ -29,7 +29,7 @@ def probe_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_declared_ranges_from_the_model_description(test_fmus: dict[str, Path]) -> None:
-    d = declared(read_model(test_fmus["Warner"]))
+    d = declared_variables(read_model(test_fmus["Warner"]))
     # Warner.toml: u_max in [0, 10], level (Integer) in [0, 3], u unbounded
     assert (d["u_max"].type, d["u_max"].min, d["u_max"].max) == ("Real", 0.0, 10.0)
     assert (d["level"].type, d["level"].min, d["level"].max) == ("Integer", 0.0, 3.0)
@@ -46,7 +46,7 @@ def test_declared_ranges_from_the_model_description(test_fmus: dict[str, Path]) 
 ])
 def test_values_outside_the_declared_range_are_refused(test_fmus: dict[str, Path], name: str,
                                                        value: float, words: str) -> None:
-    d = declared(read_model(test_fmus["Warner"]))[name]
+    d = declared_variables(read_model(test_fmus["Warner"]))[name]
     with pytest.raises(UserError) as info:
         check_value(d, value, f"w.{name}", HERE)
     assert words in info.value.message
@@ -57,12 +57,12 @@ def test_values_outside_the_declared_range_are_refused(test_fmus: dict[str, Path
                                              ("u", -1e300), ("warn_at_init", True)])
 def test_values_in_range_pass_unchanged(test_fmus: dict[str, Path], name: str,
                                         value: float) -> None:
-    d = declared(read_model(test_fmus["Warner"]))[name]
+    d = declared_variables(read_model(test_fmus["Warner"]))[name]
     assert check_value(d, value, f"w.{name}", HERE) == value
 
 
 def test_enumeration_items_by_name_or_value(probe_fmu: Path) -> None:
-    d = declared(read_model(probe_fmu))["mode"]     # slow = 1, fast = 2, off = 3
+    d = declared_variables(read_model(probe_fmu))["mode"]     # slow = 1, fast = 2, off = 3
     assert d.type == "Enumeration" and d.items == (("slow", 1), ("fast", 2), ("off", 3))
     assert check_value(d, "fast", "p.mode", HERE) == 2
     assert check_value(d, 3, "p.mode", HERE) == 3

@@ -10,7 +10,7 @@ import pytest
 
 from orchestrate import build_system, scenario_from_dict
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import read_model
+from orchestrate.fmi.description import read_model
 from orchestrate.run.graph import Connection, VarRef, gauss_seidel_order
 from tests.data.orchestrate import helpers
 

@@ -7,9 +7,10 @@ Per macro step the C function makes exactly the Python loop's FMI calls, in the 
 with the same arguments and the same arithmetic (``t_k = start + k * h`` from the integer
 k; a shortened last step of a multiple ``(n_steps - k) * h``), and the recorder's rows are
 the same copies of the buses, so the results are bit-identical. Stimuli come pre-sampled per
-chunk (``Stimuli.block``). The FMUs' functions are those of the libraries fmpy loaded
-(their addresses); an FMU's log message during a chunk reaches Python through fmpy's logger
-proxy and the callback, as from the Python loop (ctypes releases the GIL for the call and
+chunk (``Stimuli.block``). The FMUs' functions are those of the libraries the version
+modules loaded (their addresses; their C names and types come from the version module,
+orchestrate.fmi.v2); an FMU's log message during a chunk reaches Python through the version
+module's logger callback, as from the Python loop (ctypes releases the GIL for the call and
 the callback takes it).
 
 The first chunk is short and the next ones are sized to take about CHUNK_SECONDS, so the
@@ -46,11 +47,7 @@ _FRAME = """\
 #include <string.h>
 
 typedef void (*Fn)(void);
-typedef int (*SetReal)(void *, const unsigned int *, size_t, const double *);
-typedef int (*SetInt)(void *, const unsigned int *, size_t, const int *);
-typedef int (*GetReal)(void *, const unsigned int *, size_t, double *);
-typedef int (*GetInt)(void *, const unsigned int *, size_t, int *);
-typedef int (*DoStep)(void *, double, double, int);
+{typedefs}
 
 #define FAIL(site) do {{ info[0] = k; info[1] = (site); info[2] = s; return 1; }} while (0)
 
@@ -95,7 +92,8 @@ def generate(plan: Plan) -> tuple[str, CLoopWriter]:
     plan.stimuli.emit_staging(w, 2)     # nothing: the C loop copies stimuli one by one
     w.extend(body)
     plan.recorder.emit_writes(w, 2)
-    source = _FRAME.format(declarations="\n".join(w.args.declarations),
+    source = _FRAME.format(typedefs="\n".join(w.args.typedefs.values()),
+                           declarations="\n".join(w.args.declarations),
                            body="\n".join(w.text()))
     return source, w
 

@@ -5,7 +5,8 @@ that the emitters (algorithms.py, staging.py, recorder.py) write C through it un
 What the emitters bind becomes part of the source only when it is structure (the value
 count of a call); everything a run has of its own becomes an argument of the generated
 function: components, value-reference arrays and pointers into the buses and the recorder's
-rows (``ptr``), the FMUs' fmi2 functions (``fn``), step sizes (``dp``) and macro-step
+rows (``ptr``), the FMUs' functions (``fn``; their C names and function-pointer types come
+from the instance's version module, ``Instance.version``), step sizes (``dp``) and macro-step
 indices (``ip``). So one source, and one compiled library, serves every run of a system.
 
 Names in the generated code: ``k`` the macro-step index, ``j`` its position in the chunk,
@@ -26,11 +27,6 @@ from orchestrate.fmi.names import FAILED_ABOVE
 from orchestrate.run.plan import Plan
 from orchestrate.run.recorder import PRE
 
-# the C type of each FMI function the loop calls (fmi2Functions.h, spelt with plain types)
-FUNCTION_TYPES = {"fmi2SetReal": "SetReal", "fmi2SetInteger": "SetInt",
-                  "fmi2SetBoolean": "SetInt", "fmi2GetReal": "GetReal",
-                  "fmi2GetInteger": "GetInt", "fmi2GetBoolean": "GetInt",
-                  "fmi2DoStep": "DoStep"}
 _BUS = {"real": "real", "int": "ints"}
 
 
@@ -51,6 +47,7 @@ class Arguments:
     sites: list[tuple[int, str]] = field(default_factory=list)   # FAIL(n): (instance, call)
     names: dict[str, str] = field(default_factory=dict)    # bound name -> C expression
     declared: set[str] = field(default_factory=set)        # functions declared
+    typedefs: dict[str, str] = field(default_factory=dict)  # function-pointer types used
     objects: dict[str, object] = field(default_factory=dict)
     keep: list[object] = field(default_factory=list)       # alive while the loop is
 
@@ -143,9 +140,11 @@ class CLoopWriter:
         Counter after the chunk)."""
         a = self.args
         if function not in a.declared:
+            version = self.plan.instances[index].slave.version
+            c_type = version.c_types[name]
+            a.typedefs.setdefault(c_type, version.c_typedefs[c_type])
             a.declared.add(function)
-            a.declare(f"const {FUNCTION_TYPES[name]} {function} = "
-                      f"({FUNCTION_TYPES[name]})fn[{len(a.functions)}];")
+            a.declare(f"const {c_type} {function} = ({c_type})fn[{len(a.functions)}];")
             a.functions.append(_address(a.objects[function]))
         site = len(a.sites)
         self.add(indent, f"s = {function}({', '.join(args)});")

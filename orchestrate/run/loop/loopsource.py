@@ -114,8 +114,8 @@ class LoopWriter:
 
     # ---- the vocabulary of the emitters -------------------------------------------------
 
-    time = "t_c"          # the start of the macro step, as the fmi2DoStep argument
-    true = "true"         # fmi2True, as an FMI call argument
+    time = "t_c"          # the start of the macro step, as the step's argument
+    true = "true"         # the C true, as an FMI call argument
     one_by_one = False    # True: sets always copy their values one by one (no gathers)
 
     @staticmethod

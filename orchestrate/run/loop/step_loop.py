@@ -8,8 +8,8 @@ pointer into the value bus) bound to local names.
 
 Each concern emits its part of the macro step through the writer (loopsource.py): the
 stimuli their staging (staging.py), the algorithm its sets, steps and gets (algorithms.py),
-the recorder its writes (recorder.py). Per macro step and instance this makes one fmi2Set
-and one fmi2Get per type and the fmi2DoStep, nothing else but single-value copies between
+the recorder its writes (recorder.py). Per macro step and instance this makes one set
+and one get per type and the step, nothing else but single-value copies between
 ctypes views of the buses and, at output points, one numpy copy of the buses into the
 recorder. ``Loop.source`` shows what runs; ``Loop.run`` runs every macro step, a chunk of
 CHUNK steps per call, with the stimuli evaluated per chunk.
@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 from types import CodeType
 from typing import Any
 
-from orchestrate.fmi.fmu_io import C_TRUE
+from orchestrate.fmi.instance import C_TRUE
 from orchestrate.run.algorithms import emit_macro_step
 from orchestrate.run.loop.ccompile import CompileError
 from orchestrate.run.loop.cloop import CompiledLoop

@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any, Protocol
 from lxml import etree
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import BOOLEAN, INTEGER, REAL, FmuModel
+from orchestrate.fmi.description import FmuModel
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL
 from orchestrate.scenario.ssp.format import (
     ORC,
     ORC_TYPE,

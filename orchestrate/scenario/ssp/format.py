@@ -11,7 +11,7 @@ from pathlib import Path
 import fmpy
 from lxml import etree
 
-from orchestrate.fmi.fmu_io import Variable
+from orchestrate.fmi.description import Variable
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"

@@ -17,7 +17,7 @@ from urllib.parse import unquote, urlparse
 from lxml import etree
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.fmu_io import FmuFileError, FmuModel, read_model, variable_hint
+from orchestrate.fmi.description import FmuFileError, FmuModel, read_model, variable_hint
 from orchestrate.scenario.ssp.annotation import read_annotation, restore_start_values
 from orchestrate.scenario.ssp.format import (
     FMU_TYPE,

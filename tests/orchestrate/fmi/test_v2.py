@@ -1,4 +1,4 @@
-"""fmu_io relies on two FMU2Slave attributes fmpy does not document (``dll`` and
+"""orchestrate.fmi.v2 relies on two FMU2Slave attributes fmpy does not document (``dll`` and
 ``component``) and on fmpy's native logger proxy; these tests pin that behaviour to the
 installed fmpy so that an upgrade that changes it fails here, not deep inside a run."""
 
@@ -12,7 +12,10 @@ import fmpy
 import pytest
 from fmpy.fmi2 import FMU2Slave
 
-from orchestrate.fmi.fmu_io import REAL, Slave, extract, read_model, remove_extracted
+from orchestrate.fmi.description import read_model
+from orchestrate.fmi.fmu_io import extract, open_instance, remove_extracted
+from orchestrate.fmi.names import REAL
+from orchestrate.fmi.v2 import Slave
 from tests.data.orchestrate import helpers
 
 
@@ -23,7 +26,7 @@ def probe_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_fmpy_version_this_was_pinned_with() -> None:
     major, minor, *_ = (int(x) for x in fmpy.__version__.split(".")[:3])
-    assert (major, minor) == (0, 3), f"re-check fmu_io against fmpy {fmpy.__version__}"
+    assert (major, minor) == (0, 3), f"re-check orchestrate.fmi.v2 against fmpy {fmpy.__version__}"
 
 
 def test_fmu2slave_exposes_its_library_and_component(probe_fmu: Path) -> None:
@@ -49,7 +52,8 @@ def test_raw_calls_and_log_forwarding(probe_fmu: Path, caplog: pytest.LogCapture
                                       ) -> None:
     model = read_model(probe_fmu)
     folder = extract(model)
-    slave = Slave(model, "p1", folder)
+    slave = open_instance(model, "p1", folder)
+    assert isinstance(slave, Slave)
     try:
         slave.setup(None, 0.0, 1.0)
         slave.set_values([(model.variables["label"], "50% #1"),
@@ -62,14 +66,16 @@ def test_raw_calls_and_log_forwarding(probe_fmu: Path, caplog: pytest.LogCapture
         vr = (ctypes.c_uint * 2)(1, 2)
         values = (ctypes.c_double * 2)(0.5, 0.0)
         n = ctypes.c_size_t(1)
-        assert slave.raw.set[REAL](slave.component, vr, n, values) == 0
-        assert slave.raw.get[REAL](slave.component, vr, ctypes.c_size_t(2), values) == 0
+        assert slave.raw.set[REAL].function(slave.component, vr, n, values) == 0
+        assert slave.raw.get[REAL].function(slave.component, vr, ctypes.c_size_t(2), values) == 0
         assert list(values) == [0.5, 1.0]
-        status = slave.raw.do_step(slave.component, ctypes.c_double(0.0), ctypes.c_double(0.1),
-                                   ctypes.c_int(1))
+        assert (slave.raw.set[REAL].name, slave.raw.do_step.name) == ("fmi2SetReal",
+                                                                      "fmi2DoStep")
+        status = slave.raw.do_step.function(slave.component, ctypes.c_double(0.0),
+                                            ctypes.c_double(0.1), ctypes.c_int(1))
         assert status == 0
-        status = slave.raw.do_step(slave.component, ctypes.c_double(0.5), ctypes.c_double(0.1),
-                                   ctypes.c_int(1))
+        status = slave.raw.do_step.function(slave.component, ctypes.c_double(0.5),
+                                            ctypes.c_double(0.1), ctypes.c_int(1))
         assert status == 3 and "bad communication point" in (slave.log.last_problem or "")
     finally:
         slave.free()

@@ -1,0 +1,280 @@
+"""The version-free description of an FMU: what its modelDescription.xml says, in the terms the
+master uses whatever the FMI version (variables with causality, variability, type, unit and
+declared range; capability flags; the default experiment; direct dependencies of outputs).
+
+``read_model`` reads it with fmpy's parser (``fmpy.read_model_description``, one parser and
+one ``ModelDescription`` class for every FMI version) and refuses what the master cannot run:
+no FMU, an FMI version no version module serves (``VERSIONS``), Model Exchange only (unless
+asked for), no binary for this platform.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from orchestrate.errors import close_matches
+from orchestrate.fmi.names import BOOLEAN, ENUMERATION, INTEGER, REAL, STRING
+
+VERSIONS = ("2.0",)
+"""The FMI versions a version module serves (orchestrate.fmi.v2)."""
+
+
+class FmuFileError(Exception):
+    """The file is missing or is no FMU the master can run."""
+
+    def __init__(self, message: str, fix: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.fix = fix
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One scalar variable of an FMU, as its modelDescription.xml states it."""
+
+    name: str
+    vr: int
+    type: str            # Real, Integer, Boolean, String (Enumeration is handled as Integer)
+    causality: str
+    variability: str
+    initial: str | None
+    start: str | None
+    unit: str | None
+    description: str | None
+
+    @property
+    def settable_before_init(self) -> bool:
+        """May a value be set before initialisation (in the instantiated state)?"""
+        return (self.causality in ("parameter", "input")
+                or (self.initial in ("exact", "approx") and self.causality != "independent")
+                or (self.initial is None and self.start is not None
+                    and self.causality not in ("calculatedParameter", "independent")))
+
+    @property
+    def start_value(self) -> float | int | bool | None:
+        """The start attribute as a number (None for String or when absent)."""
+        if self.start is None or self.type == STRING:
+            return None
+        try:
+            if self.type == REAL:
+                return float(self.start)
+            if self.type == BOOLEAN:
+                return self.start.strip() in ("true", "1")
+            return int(self.start)
+        except ValueError:
+            return None
+
+
+@dataclass(frozen=True)
+class Declared:
+    """What a model description declares about the values of one variable."""
+
+    type: str                              # Real, Integer, Boolean, String, Enumeration
+    min: float | None = None
+    max: float | None = None
+    type_name: str | None = None           # the declared type (Enumeration: its name)
+    items: tuple[tuple[str, int], ...] = ()   # Enumeration: (item name, value)
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """The capability flags of the interface the master uses (Co-Simulation, or Model
+    Exchange for trim and linearize)."""
+
+    interface: str                         # "CoSimulation" or "ModelExchange"
+    model_identifier: str
+    can_handle_variable_step: bool = False
+    can_get_and_set_state: bool = False
+    once_per_process: bool = False
+    needs_execution_tool: bool = False
+    provides_directional_derivative: bool = False
+
+
+@dataclass(frozen=True)
+class DefaultExperiment:
+    start: float | None = None
+    stop: float | None = None
+    step: float | None = None
+    tolerance: float | None = None
+
+
+@dataclass
+class FmuModel:
+    """The static facts of one FMU file."""
+
+    path: Path
+    description: Any                      # the parsed XML (fmpy's ModelDescription)
+    variables: dict[str, Variable]
+    depends: dict[str, tuple[str, ...]]   # output -> inputs it depends on directly
+    model_identifier: str
+    guid: str
+    once_per_process: bool
+    fmi_version: str = "2.0"
+    capabilities: Capabilities | None = None          # of the interface the master uses
+    model_exchange: Capabilities | None = None        # None: no Model Exchange interface
+    co_simulation: Capabilities | None = None         # None: no Co-Simulation interface
+    default_experiment: DefaultExperiment | None = None
+    declared: dict[str, Declared] = field(default_factory=dict)
+    generation_tool: str | None = None
+    states: tuple[tuple[str, str], ...] = ()          # (state, its derivative) names
+
+    @property
+    def model_name(self) -> str:
+        return str(self.description.modelName)
+
+    @property
+    def unit_definitions(self) -> list[Any]:
+        """The units the FMU defines (fmpy's Unit, with BaseUnit)."""
+        return list(self.description.unitDefinitions)
+
+    def of_causality(self, causality: str) -> list[Variable]:
+        return [v for v in self.variables.values() if v.causality == causality]
+
+    def feedthrough_inputs(self) -> set[str]:
+        """Inputs some output depends on directly."""
+        return {name for deps in self.depends.values() for name in deps}
+
+
+def _type_name(mv: object) -> str:
+    kind = str(getattr(mv, "type", ""))
+    return INTEGER if kind == ENUMERATION else kind
+
+
+def _unit(mv: object) -> str | None:
+    unit = getattr(mv, "unit", None)
+    declared = getattr(mv, "declaredType", None)
+    if not unit and declared is not None:
+        unit = getattr(declared, "unit", None)
+    return str(unit) if unit else None
+
+
+def _number(text: object) -> float | None:
+    if text is None or text == "":
+        return None
+    try:
+        return float(str(text))
+    except ValueError:
+        return None
+
+
+def _declared(md: Any) -> dict[str, Declared]:
+    """Name -> declared type, range and Enumeration items of every variable."""
+    out: dict[str, Declared] = {}
+    for mv in md.modelVariables:
+        kind = str(mv.type)
+        dtype = getattr(mv, "declaredType", None)
+        lo = _number(getattr(mv, "min", None))
+        hi = _number(getattr(mv, "max", None))
+        if dtype is not None:
+            lo = _number(getattr(dtype, "min", None)) if lo is None else lo
+            hi = _number(getattr(dtype, "max", None)) if hi is None else hi
+        items: tuple[tuple[str, int], ...] = ()
+        if kind == ENUMERATION and dtype is not None:
+            items = tuple((str(item.name), int(item.value)) for item in dtype.items)
+        out[str(mv.name)] = Declared(kind, lo, hi, None if dtype is None else str(dtype.name),
+                                     items)
+    return out
+
+
+def _capabilities(kind: Any, interface: str) -> Capabilities | None:
+    if kind is None:
+        return None
+    return Capabilities(
+        interface=interface, model_identifier=str(kind.modelIdentifier),
+        can_handle_variable_step=bool(getattr(kind, "canHandleVariableCommunicationStepSize",
+                                              False)),
+        can_get_and_set_state=bool(kind.canGetAndSetFMUstate),
+        once_per_process=bool(kind.canBeInstantiatedOnlyOncePerProcess),
+        needs_execution_tool=bool(kind.needsExecutionTool),
+        provides_directional_derivative=bool(kind.providesDirectionalDerivative))
+
+
+def _default_experiment(md: Any) -> DefaultExperiment | None:
+    exp = md.defaultExperiment
+    if exp is None:
+        return None
+    return DefaultExperiment(_number(exp.startTime), _number(exp.stopTime),
+                             _number(exp.stepSize), _number(exp.tolerance))
+
+
+def _states(md: Any) -> tuple[tuple[str, str], ...]:
+    pairs: list[tuple[str, str]] = []
+    for unknown in md.derivatives:
+        der = unknown.variable
+        state = getattr(der, "derivative", None)
+        if der is not None and state is not None:
+            pairs.append((str(state.name), str(der.name)))
+    return tuple(pairs)
+
+
+def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
+    """Read an FMU's model description; FmuFileError when it is missing or no co-simulation
+    FMU of a version in VERSIONS for this platform (cosimulation=False: Model Exchange also
+    does, for orchestrate trim and linearize)."""
+    import fmpy  # the parser; loaded when the first FMU is read
+
+    if not path.is_file():
+        raise FmuFileError("not found" if not path.exists() else "is not a file")
+    if not zipfile.is_zipfile(path):
+        raise FmuFileError("is not an FMU (not a ZIP archive)",
+                           "point path at a .fmu file")
+    try:
+        md = fmpy.read_model_description(str(path), validate=True)
+    except KeyError:
+        raise FmuFileError("is not an FMU (no modelDescription.xml inside)",
+                           "point path at a .fmu file") from None
+    except Exception as exc:  # fmpy raises plain Exceptions for invalid descriptions
+        raise FmuFileError(f"is not a valid FMU: {exc}", "rebuild or replace the FMU") from None
+    if md.fmiVersion not in VERSIONS:
+        raise FmuFileError(f"is an FMI {md.fmiVersion} FMU; the orchestrator runs FMI "
+                           f"{', '.join(VERSIONS)}",
+                           f"use an FMI {VERSIONS[-1]} co-simulation FMU")
+    if md.coSimulation is None and (cosimulation or md.modelExchange is None):
+        if md.modelExchange is not None:
+            raise FmuFileError("declares Model Exchange only (no <CoSimulation>); orchestrate "
+                               "runs co-simulation FMUs and does not integrate Model Exchange "
+                               "FMUs itself (yet)",
+                               "export the FMU for co-simulation (with its own solver)")
+        raise FmuFileError("does not support co-simulation", "export the FMU for co-simulation")
+    platforms = fmpy.supported_platforms(str(path))
+    if fmpy.platform not in platforms:
+        raise FmuFileError(f"has no binary for {fmpy.platform} (it has: "
+                           f"{', '.join(platforms) or 'none'})",
+                           "rebuild the FMU for this platform")
+    variables: dict[str, Variable] = {}
+    for mv in md.modelVariables:
+        variables[mv.name] = Variable(
+            name=mv.name, vr=int(mv.valueReference), type=_type_name(mv),
+            causality=str(mv.causality), variability=str(mv.variability),
+            initial=mv.initial, start=None if mv.start is None else str(mv.start),
+            unit=_unit(mv), description=mv.description)
+    inputs = tuple(v.name for v in variables.values() if v.causality == "input")
+    depends: dict[str, tuple[str, ...]] = {v.name: inputs for v in variables.values()
+                                           if v.causality == "output"}
+    for unknown in md.outputs:
+        if unknown.variable is None:
+            continue
+        if unknown.dependencies is not None:  # absent attribute: depends on every input
+            depends[unknown.variable.name] = tuple(
+                d.name for d in unknown.dependencies if d.causality == "input")
+    cs = _capabilities(md.coSimulation, "CoSimulation")
+    me = _capabilities(md.modelExchange, "ModelExchange")
+    used = cs or me
+    assert used is not None
+    return FmuModel(path=path, description=md, variables=variables, depends=depends,
+                    model_identifier=used.model_identifier, guid=md.guid,
+                    once_per_process=used.once_per_process, fmi_version=str(md.fmiVersion),
+                    capabilities=used, model_exchange=me, co_simulation=cs,
+                    default_experiment=_default_experiment(md), declared=_declared(md),
+                    generation_tool=md.generationTool, states=_states(md))
+
+
+def variable_hint(word: str, model: FmuModel, preferred: Sequence[str], what: str) -> str:
+    """The fix for an unknown variable name: "did you mean 'x'? <what>: a, b" (the names
+    preferred first, then any variable of the model)."""
+    hint = close_matches(word, preferred) or close_matches(word, list(model.variables))
+    return (hint + " " if hint else "") + f"{what}: " + (", ".join(preferred) or "none")

@@ -1,0 +1,251 @@
+"""The version-free instance interface the master drives: what every version module's
+instance offers (set values by type, step, save and restore the FMU state, terminate,
+status and log), and what it hands to the step loop (``RawCalls``: the C functions with
+their C names; ``Version``: the C types of those functions for the compiled loop).
+
+Nothing here knows an FMI version; orchestrate.fmi.v2 implements ``Instance`` (and
+``PointInstance``, an instance held at operating points for trim and linearize) on fmpy.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import itertools
+import logging
+from abc import ABC, abstractmethod
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.fmi.names import FmuFailure, SlaveState, Status, as_status
+
+FMU_LOG = logging.getLogger("orchestrate.fmu")
+
+RawFunction = Callable[..., int]
+C_TRUE = ctypes.c_int(1)
+"""The C true of an FMI call argument (noSetFMUStatePriorToCurrentPoint)."""
+
+
+@dataclass(frozen=True)
+class Version:
+    """What a version module tells the master's writers about its C functions.
+
+    c_types: C name of a step-loop function -> the name of its C function-pointer type;
+    c_typedefs: that name -> its typedef (plain C types, no FMI header needed)."""
+
+    name: str                              # "2.0"
+    c_types: dict[str, str]
+    c_typedefs: dict[str, str]
+
+
+class RawCall(NamedTuple):
+    """One C function of the step loop, without fmpy's per-call argument conversion: every
+    argument must be a prepared ctypes object (c_void_p, c_size_t, c_double, arrays)."""
+
+    name: str                              # its C name, for messages and the C loop
+    function: RawFunction
+
+
+@dataclass(frozen=True)
+class RawCalls:
+    """The instance's step-loop functions: get and set per type, and the step."""
+
+    get: dict[str, RawCall]
+    set: dict[str, RawCall]
+    do_step: RawCall
+
+
+_LEVELS: dict[int, int] = {Status.OK: logging.INFO, Status.WARNING: logging.WARNING,
+                          Status.DISCARD: logging.WARNING, Status.ERROR: logging.ERROR,
+                          Status.FATAL: logging.CRITICAL, Status.PENDING: logging.INFO}
+
+
+class InstanceLog:
+    """Receives one instance's log messages; remembers the last problem it reported."""
+
+    def __init__(self, instance: str):
+        self.instance = instance
+        self.last_problem: str | None = None
+        self.discards_expected = False   # a discarded step is retried: its message is info
+
+    def message(self, status: int, category: str, text: str) -> None:
+        level = _LEVELS.get(status, logging.ERROR)
+        if status == Status.DISCARD and self.discards_expected:
+            level = logging.INFO
+        if status > Status.OK:
+            self.last_problem = text
+        FMU_LOG.log(level, "[%s] %s: %s", self.instance, category, text)
+
+
+LOG_TARGETS: dict[int, InstanceLog] = {}
+"""Component environment -> the log of the instance it was given to (the version modules'
+logger callbacks look the instance up here)."""
+_ENV_IDS = itertools.count(1)
+
+
+def new_environment(log: InstanceLog) -> int:
+    env = next(_ENV_IDS)
+    LOG_TARGETS[env] = log
+    return env
+
+
+class Instance(ABC):
+    """One FMU instance as the master drives it. A version module implements the calls;
+    the status handling (failures, Warnings counted per function) is the same for all."""
+
+    version: Version
+    component: ctypes.c_void_p             # the instance pointer the raw calls take
+    raw: RawCalls
+    termination_said: str                  # a requested termination, in the FMI's words
+
+    def __init__(self, model: FmuModel, name: str):
+        self.model = model
+        self.name = name
+        self.log = InstanceLog(name)
+        self.env = new_environment(self.log)
+        self.state = SlaveState.CREATED
+        self.warnings: Counter[str] = Counter()   # function -> calls that returned Warning
+
+    @abstractmethod
+    def call_name(self, function: str) -> str:
+        """The C name of a call named version-free ("DoStep", "GetFMUstate", "Reset")."""
+
+    def failure(self, function: str, status: int, time: float) -> FmuFailure:
+        """The failure of a call that returned status (Discard, Error or Fatal); the
+        instance's state follows it."""
+        self.state = SlaveState.after(status) or self.state
+        return FmuFailure(self.name, function, as_status(status), time, self.log.last_problem)
+
+    def check(self, function: str, status: int, time: float) -> None:
+        """The status of a raw call: FmuFailure on Discard, Error, Fatal (or Pending); a
+        Warning is counted."""
+        if status > Status.WARNING:
+            raise self.failure(function, status, time)
+        if status == Status.WARNING:
+            self.warnings[function] += 1
+
+    def is_step(self, function: str) -> bool:
+        """Is function (a failed call's name) the step?"""
+        return function == self.raw.do_step.name
+
+    # -- the calls -------------------------------------------------------------------------
+    @abstractmethod
+    def setup(self, tolerance: float | None, start: float, stop: float) -> None:
+        """The experiment (tolerance, start and stop time), before initialisation."""
+
+    @abstractmethod
+    def set_values(self, values: Sequence[tuple[Variable, object]], time: float) -> None:
+        """Parameters and start values: one call per type."""
+
+    @abstractmethod
+    def enter_initialization(self, time: float) -> None: ...
+
+    @abstractmethod
+    def exit_initialization(self, time: float) -> None: ...
+
+    @abstractmethod
+    def step(self, t: float, h: float) -> None:
+        """One step t -> t + h outside the step loop (a retried step)."""
+
+    @abstractmethod
+    def terminated(self) -> bool:
+        """Did the FMU end the simulation in the step it did not complete?"""
+
+    @abstractmethod
+    def last_successful_time(self) -> float | None:
+        """Where the FMU's last (incomplete) step got to; None when it cannot say."""
+
+    @abstractmethod
+    def get_state(self, handle: ctypes.c_void_p | None = None) -> ctypes.c_void_p:
+        """Save the FMU state, into handle when given."""
+
+    @abstractmethod
+    def set_state(self, state: ctypes.c_void_p, time: float) -> None: ...
+
+    @abstractmethod
+    def free_state(self, state: ctypes.c_void_p) -> None: ...
+
+    @abstractmethod
+    def terminate(self, time: float) -> None: ...
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Back to the instantiated state, e.g. between runs of a sweep."""
+
+    @abstractmethod
+    def free(self) -> None: ...
+
+
+class PointLog:
+    """The log of an instance held at points: its messages go to orchestrate.fmu at debug
+    level (trim and linearize probe points freely); the last problem goes into error
+    messages."""
+
+    def __init__(self, instance: str) -> None:
+        self.instance = instance
+        self.last_problem: str | None = None
+
+    def message(self, status: int, category: str, text: str) -> None:
+        if status > 0 and text:
+            self.last_problem = text
+        FMU_LOG.debug("[%s] %s: %s", self.instance, category, text)
+
+
+class PointInstance(ABC):
+    """An instance held at operating points (trim, linearize): Model Exchange, or
+    Co-Simulation re-initialised at every point. A call that fails raises (fmpy's
+    exception); ``log.last_problem`` is what the FMU said last."""
+
+    model_exchange: bool
+    log: PointLog
+
+    @abstractmethod
+    def call_name(self, function: str) -> str: ...
+
+    @abstractmethod
+    def reset(self) -> None: ...
+
+    @abstractmethod
+    def setup(self, start: float) -> None: ...
+
+    @abstractmethod
+    def set_value(self, var: Variable, value: object) -> None:
+        """One parameter or start value (the caller names it in its message)."""
+
+    @abstractmethod
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None: ...
+
+    @abstractmethod
+    def get_real(self, vrs: Sequence[int]) -> list[float]: ...
+
+    @abstractmethod
+    def enter_initialization(self) -> None: ...
+
+    @abstractmethod
+    def exit_initialization(self) -> None: ...
+
+    @abstractmethod
+    def new_discrete_states(self) -> bool:
+        """Model Exchange, in event mode: update the discrete states; is another iteration
+        needed?"""
+
+    @abstractmethod
+    def enter_continuous_time_mode(self) -> None: ...
+
+    @abstractmethod
+    def set_time(self, time: float) -> None: ...
+
+    @abstractmethod
+    def set_states(self, x: Sequence[float]) -> None: ...
+
+    @abstractmethod
+    def derivatives(self, n: int) -> list[float]: ...
+
+    @abstractmethod
+    def directional_derivative(self, unknowns: Sequence[int], known: int) -> list[float]:
+        """The column of the unknowns' partial derivatives with respect to known."""
+
+    @abstractmethod
+    def free(self) -> None: ...
