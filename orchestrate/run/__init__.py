@@ -10,7 +10,7 @@ system          instances, variables, connections, the ``instance.variable`` res
 graph           variable references, connections, Gauss-Seidel order, algebraic loops
 checks          checks before the run: declared ranges, capability flags, result size
 signals         a recorded column as plots and files see it; how output.plots name signals
-plan            value buses, prepared calls, the initialisation sequence
+plan            values, reset, value buses, prepared calls, stimulus slots, the recorder
 algorithms      Gauss-Seidel, Jacobi, step multiples: their part of the loop
 staging         stimuli on the buses: their part of the loop
 recorder        preallocated results, their part of the loop, partial runs, CSV
@@ -18,5 +18,6 @@ recovery        requested termination; checkpoints, rollback and retry of discar
 pacing          real-time pacing
 runner          ``simulate``: a run as one pass
 error_estimate  the coupling-error estimate (``--error-estimate``): step/2, Richardson
-loop/           the step loop written in Python or C, compiled, run in chunks
+loop/           the step loop written in Python or C, compiled, run in chunks; the run's
+                FMI calls in order (``loop.sequence``)
 """

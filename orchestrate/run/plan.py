@@ -1,5 +1,7 @@
-"""What a run prepares before its first step: the value buses, one prepared get and set
-per FMU and type, the stimulus slots, the recorder; and the FMI initialisation sequence.
+"""What a run prepares before its first step: the parameters and start values (overrides
+applied), the instances reset, the value buses, one prepared get and set per FMU and type,
+the stimulus slots, the recorder. (The FMI calls of a run, the initialisation first, are the
+loop stage's: orchestrate.run.loop.sequence.)
 
 Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
 
@@ -17,6 +19,7 @@ ctypes views of the buses through which the step loop copies single values (algo
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -106,6 +109,7 @@ class Plan:
     c_buses: dict[tuple[str, str], CBus]   # ctypes views of the same buses
     stimuli: Stimuli
     recorder: Recorder
+    values: dict[str, list[tuple[Variable, ScalarValue]]] = field(default_factory=dict)
     t: ctypes.c_double = field(default_factory=ctypes.c_double)
 
     def failure(self, exc: StepFailed) -> FmuFailure:
@@ -280,9 +284,16 @@ def _stimuli(system: System, lay: _Layout,
                           for kind, stims in by_kind.items()})
 
 
-def build_plan(system: System, live: Instances) -> Plan:
-    """The buses (holding the start values), the prepared calls of every instance, the
-    stimuli and the recorder of one run."""
+def build_plan(system: System, live: Instances,
+               overrides: Mapping[str, ScalarValue] | None = None) -> Plan:
+    """Everything one run prepares: the parameters and start values with overrides
+    ({'inst.var': value}, checked: UserError) applied, the instances back in the instantiated
+    state (reset when they ran before; their Warning counts cleared), the buses (holding the
+    start values), the prepared calls of every instance, the stimuli and the recorder."""
+    values = system.with_values(overrides or {})
+    live.prepare_run()
+    for slave in live.slaves.values():
+        slave.warnings.clear()
     lay = _layout(system)
     whole, buses, c_buses = _buses({
         "real": (lay.out_size["real"], max(lay.in_size["real"], 1)),
@@ -307,28 +318,7 @@ def build_plan(system: System, live: Instances) -> Plan:
                         every=system.record_every, whole=whole)
     return Plan(system=system, instances=list(plans.values()),
                 order=[plans[n] for n in system.order], buses=buses, c_buses=c_buses,
-                stimuli=_stimuli(system, lay, buses), recorder=recorder)
-
-
-def initialize(plan: Plan, values: dict[str, list[tuple[Variable, ScalarValue]]]) -> None:
-    """The initialisation of every instance: set up the experiment, set parameters and
-    start values, initialisation mode, one pass in Gauss-Seidel order setting inputs
-    (connections and stimuli at the start time) and getting outputs, exit, outputs again."""
-    system = plan.system
-    t0 = system.start
-    for inst in plan.instances:
-        inst.slave.setup(system.tolerance, t0, system.stop)
-        inst.slave.set_values(values[inst.name], t0)
-    for inst in plan.instances:
-        inst.slave.enter_initialization(t0)
-    plan.stimuli.set_at(t0)
-    for inst in plan.order:
-        inst.set_inputs(plan.buses, t0)
-        inst.get_outputs(t0)
-    for inst in plan.instances:
-        inst.slave.exit_initialization(t0)
-    for inst in plan.order:
-        inst.get_outputs(t0)
+                stimuli=_stimuli(system, lay, buses), recorder=recorder, values=values)
 
 
 def result_columns(system: System) -> list[Column]:

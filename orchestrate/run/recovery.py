@@ -67,6 +67,23 @@ def termination(plan: Plan, failed: StepFailed) -> Termination | None:
                        slave.termination_said)
 
 
+def failed_step(plan: Plan, failed: StepFailed, recovery: Recovery) -> Termination | FmuFailure:
+    """What a call that failed in the step loop (and was not retried) means: the instance
+    ended the simulation, or the run failed (the failure's note says why a discarded step
+    was not retried)."""
+    ended = termination(plan, failed)
+    if ended is not None:
+        return ended
+    failure = plan.failure(failed)
+    slave = plan.instances[failed.index].slave
+    if failed.status == Status.DISCARD and slave.is_step(failed.function):
+        lst = slave.last_successful_time()
+        failure.note = ("" if lst is None else f"its last successful time {lst!r}; ") + (
+            f"not retried: {recovery.blocker}" if recovery.blocker
+            else f"discarded also with {2 ** MAX_DEPTH} substeps")
+    return failure
+
+
 def retry_blocker(system: System) -> str | None:
     """Why a discarded step of the system cannot be retried (None: it can)."""
     for name, inst in system.instances.items():

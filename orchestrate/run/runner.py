@@ -14,13 +14,13 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from orchestrate.fmi.names import FmuFailure, Status
-from orchestrate.run.loop.loopsource import Interrupted, StepFailed
-from orchestrate.run.loop.step_loop import step_loop
+from orchestrate.fmi.names import FmuFailure
+from orchestrate.run.loop.loopsource import Interrupted
+from orchestrate.run.loop.sequence import LoopRun
 from orchestrate.run.pacing import Overrun, Pacer, PaceStats
-from orchestrate.run.plan import build_plan, initialize
+from orchestrate.run.plan import build_plan
 from orchestrate.run.recorder import DTYPES, Column
-from orchestrate.run.recovery import MAX_DEPTH, Recovery, Termination, termination
+from orchestrate.run.recovery import Termination
 from orchestrate.run.system import Instances, System
 from orchestrate.scenario.schema import ScalarValue
 
@@ -102,27 +102,19 @@ def simulate(system: System, live: Instances,
     FMU failure (RunData.overrun). loop: the step loop, "c" (compiled; the Python loop when
     no C compiler is found) or "python".
 
-    One pass: plan (buses, prepared calls, stimuli, recorder) -> compiled loop ->
-    initialisation, the loop, the last row -> the recorder's rows -> the result."""
-    live.prepare_run()
-    for slave in live.slaves.values():
-        slave.warnings.clear()
-    plan = build_plan(system, live)
-    values = system.with_values(overrides or {})
-    stepper, note = step_loop(plan, loop)
-    rec = plan.recorder
-    recovery = Recovery(plan)
-    for slave in live.slaves.values():
-        slave.log.discards_expected = recovery.active
-    retry = recovery if recovery.active else None
+    One pass, each stage entered once: the plan (values, reset, buses, prepared calls,
+    stimuli, recorder; plan.py) -> the loop stage (the step loop and its recovery; then
+    every FMI call of the run: initialisation, the steps, the last row; loop/sequence.py)
+    -> the instances terminated (system.py) -> the recorder's rows (recorder.py) -> the
+    result."""
+    plan = build_plan(system, live, overrides)
+    stage = LoopRun(plan, loop)
     failure: FmuFailure | None = None
-    ended: Termination | None = None
     overrun: Overrun | None = None
     interrupted = False
     k, begun = 0, False   # where the run stopped: before macro step k, or inside it (begun)
     paced = [0]           # macro steps completed, for the pacer
     wall = time.perf_counter()
-    marks = [wall]        # start, initialised, loop over
     bar = _progress(system, progress)
 
     def paced_step(n: int) -> None:
@@ -132,29 +124,11 @@ def simulate(system: System, live: Instances,
         pacer.wait(system.time(paced[0]))
 
     try:
-        initialize(plan, values)
-        rec.start(system.start)
-        marks.append(time.perf_counter())
         if pacer is None:
-            stepper.run(bar.update, recovery=retry)
+            stage.run(bar.update)
         else:
-            pacer.start(system.start)
-            stepper.run(paced_step, chunk=1, recovery=retry)
-        marks.append(time.perf_counter())
-        k = system.n_steps
-        plan.inputs_at_stop()
-        rec.complete()
-    except StepFailed as exc:
-        k, begun = exc.k, True
-        ended = termination(plan, exc)
-        if ended is None:
-            failure = plan.failure(exc)
-            slave = plan.instances[exc.index].slave
-            if exc.status == Status.DISCARD and slave.is_step(exc.function):
-                lst = slave.last_successful_time()
-                failure.note = ("" if lst is None else f"its last successful time {lst!r}; ") + (
-                    f"not retried: {recovery.blocker}" if recovery.blocker
-                    else f"discarded also with {2 ** MAX_DEPTH} substeps")
+            stage.run(paced_step, chunk=1, started=lambda: pacer.start(system.start))
+        k, begun, failure = stage.k, stage.begun, stage.failure
     except FmuFailure as exc:      # in the initialisation
         failure = exc
     except Interrupted as exc:
@@ -166,22 +140,21 @@ def simulate(system: System, live: Instances,
         interrupted = True
     finally:
         bar.close()
-        if len(marks) == 2:   # stopped in the loop
-            marks.append(time.perf_counter())
-        recovery.close()
-    rec.stopped(k, begun)
     for problem in live.terminate(system.time(k)):
         LOG.warning("%s", problem)
+    rec = plan.recorder
+    rec.stopped(k, begun)
+    data = rec.result()
     wall = time.perf_counter() - wall
+    ended = stage.termination
     if ended is not None:
         LOG.info("%s", ended)
     warnings = {name: dict(sorted(slave.warnings.items()))
                 for name, slave in live.slaves.items() if slave.warnings}
-    return RunData(data=rec.result(), columns=rec.columns, failure=failure,
+    return RunData(data=data, columns=rec.columns, failure=failure,
                    interrupted=interrupted, steps=k, wall_time=wall,
                    simulated_time=system.time(k) - system.start,
                    pacing=None if pacer is None else pacer.stats(), overrun=overrun,
-                   termination=ended, retries=recovery.retries, warnings=warnings,
-                   loop=stepper.kind, loop_note=note,
-                   init_seconds=marks[1] - marks[0] if len(marks) > 1 else 0.0,
-                   loop_seconds=marks[2] - marks[1] if len(marks) > 2 else 0.0)
+                   termination=ended, retries=stage.recovery.retries, warnings=warnings,
+                   loop=stage.kind, loop_note=stage.note,
+                   init_seconds=stage.init_seconds, loop_seconds=stage.loop_seconds)
