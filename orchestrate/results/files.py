@@ -11,6 +11,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from orchestrate.errors import UserError
 from orchestrate.fmi.names import FmuFailure
@@ -23,10 +24,8 @@ from orchestrate.results.formats import (
     write_result,
 )
 from orchestrate.results.provenance import COMMAND, command_line
-from orchestrate.results.report.html import REPORT
 from orchestrate.results.run_meta import plot_specs, run_meta, wiring
 from orchestrate.run.checks import ENUMERATION, declared_variables
-from orchestrate.run.error_estimate import ErrorEstimate, estimate, half_step
 from orchestrate.run.pacing import Pacer
 from orchestrate.run.plan import result_columns
 from orchestrate.run.recorder import Column
@@ -35,6 +34,9 @@ from orchestrate.run.signals import signals_from_columns
 from orchestrate.run.system import Instances, System, build_system
 from orchestrate.scenario.load import load_scenario
 from orchestrate.scenario.schema import Scenario
+
+if TYPE_CHECKING:
+    from orchestrate.run.error_estimate import ErrorEstimate
 
 # ---- complete runs ----------------------------------------------------------------------------
 
@@ -188,6 +190,8 @@ def _estimate(system: System, live: Instances, run: RunData, progress: bool,
     """The second run at step/2 on the same instances and the estimate (or why not)."""
     if not run.ok:
         return None, "the run at the chosen step did not complete"
+    from orchestrate.run.error_estimate import estimate, half_step
+
     LOG.info("error estimate: the same system at step %r", system.step / 2)
     fine = simulate(half_step(system), live, progress=progress, loop=loop)
     if not fine.ok:
@@ -265,6 +269,8 @@ def run_system(system: System, out_dir: str | Path | None = None, *,
         if run.failure is not None or run.overrun is not None:
             LOG.error("%s", run.failure or run.overrun)
         if report:
+            from orchestrate.results.report.html import REPORT
+
             result.report = out / REPORT
         LOG.info("%s", result.summary())
     if report:       # after run.log is closed: the report shows its last lines

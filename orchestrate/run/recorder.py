@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.lib import recfunctions
 from numpy.typing import NDArray
 
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL
@@ -178,7 +177,9 @@ class Recorder:
             kind = "real" if c.type == REAL else "int"
             source = (self.pre if c.phase == PRE else self.post)[kind][:n, c.slot]
             out[c.name] = source != 0 if c.type == BOOLEAN else source
-        return recfunctions.repack_fields(out)
+        # numpy.lib.recfunctions.repack_fields without importing it (and numpy.ma with it)
+        packed = np.dtype([(name, out.dtype.fields[name][0]) for name in out.dtype.names])
+        return out.astype(packed, copy=False)
 
 
 # ---- CSV -----------------------------------------------------------------------------------------

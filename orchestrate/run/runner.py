@@ -9,10 +9,10 @@ import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
 
 from orchestrate.fmi.names import FmuFailure
 from orchestrate.run.loop.loopsource import Interrupted
@@ -83,11 +83,37 @@ class _NoProgress:
         pass
 
 
-def _progress(system: System, enabled: bool) -> tqdm[None] | _NoProgress:
-    if not enabled:
-        return _NoProgress()
-    return tqdm(total=system.n_steps, unit="step", delay=1.0, leave=False, file=sys.stderr,
-                disable=None, desc=system.name, dynamic_ncols=True)
+class _Progress:
+    """tqdm's bar, made (and tqdm imported) only once the run has taken BAR_DELAY seconds,
+    as tqdm's own ``delay`` would show it: a short run never loads tqdm."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.done = 0
+        self.since = time.perf_counter()
+        self.bar: Any = None
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        elif time.perf_counter() - self.since >= BAR_DELAY:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.system.n_steps, initial=self.done, unit="step",
+                            leave=False, file=sys.stderr, disable=None,
+                            desc=self.system.name, dynamic_ncols=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+BAR_DELAY = 1.0      # seconds before the progress bar appears
+
+
+def _progress(system: System, enabled: bool) -> _Progress | _NoProgress:
+    return _Progress(system) if enabled else _NoProgress()
 
 
 def simulate(system: System, live: Instances,
@@ -140,21 +166,23 @@ def simulate(system: System, live: Instances,
         interrupted = True
     finally:
         bar.close()
-    for problem in live.terminate(system.time(k)):
+    ended, kind, seconds = stage.termination, stage.kind, (stage.init_seconds,
+                                                           stage.loop_seconds)
+    t_end = system.time(k)
+    for problem in live.terminate(t_end):
         LOG.warning("%s", problem)
     rec = plan.recorder
     rec.stopped(k, begun)
     data = rec.result()
     wall = time.perf_counter() - wall
-    ended = stage.termination
     if ended is not None:
         LOG.info("%s", ended)
     warnings = {name: dict(sorted(slave.warnings.items()))
                 for name, slave in live.slaves.items() if slave.warnings}
     return RunData(data=data, columns=rec.columns, failure=failure,
                    interrupted=interrupted, steps=k, wall_time=wall,
-                   simulated_time=system.time(k) - system.start,
+                   simulated_time=t_end - system.start,
                    pacing=None if pacer is None else pacer.stats(), overrun=overrun,
                    termination=ended, retries=stage.recovery.retries, warnings=warnings,
-                   loop=stage.kind, loop_note=stage.note,
-                   init_seconds=stage.init_seconds, loop_seconds=stage.loop_seconds)
+                   loop=kind, loop_note=stage.note,
+                   init_seconds=seconds[0], loop_seconds=seconds[1])

@@ -9,13 +9,14 @@ from orchestrate.errors import UserError
 from orchestrate.paths import display_path
 from orchestrate.scenario.schema import Scenario, validate
 from orchestrate.scenario.source import parse_yaml, read_input_file
-from orchestrate.scenario.ssp.loader import load_ssp
 
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file: YAML, or an .ssp package."""
     file = Path(path)
     if file.suffix.lower() == ".ssp":
+        from orchestrate.scenario.ssp.loader import load_ssp  # lxml: only for packages
+
         return load_ssp(file)
     data, src = parse_yaml(read_input_file(file, "scenario"), file)
     if isinstance(data, dict) and "fmus" not in data and "base" in data:

@@ -25,6 +25,7 @@ import logging
 import math
 import os
 import shutil
+import sys
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator, Sequence
@@ -187,6 +188,8 @@ def _fmu_folder() -> Path:
     exit."""
     if not _FOLDER:
         try:
+            if "distributed" not in sys.modules:   # a dask worker has it loaded already
+                raise ImportError("not in a dask worker")
             from distributed import get_worker
 
             folder = Path(get_worker().local_directory) / "orchestrate-fmus"

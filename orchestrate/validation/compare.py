@@ -16,7 +16,6 @@ from numpy.typing import NDArray
 
 from orchestrate.errors import Location, UserError
 from orchestrate.results.files import RunResult, run_scenario
-from orchestrate.results.report.folder import write_dir_report
 from orchestrate.run.recorder import CsvError, read_csv
 from orchestrate.scenario.load import load_scenario
 from orchestrate.scenario.schema import Scenario, Validation
@@ -247,5 +246,7 @@ def validate_scenario(scenario: Scenario | str | Path, out_dir: str | Path | Non
         plot_checks(checks, png, f"{stem}: result vs reference")
         result.files.append(png)
     if report:
+        from orchestrate.results.report.folder import write_dir_report  # matplotlib
+
         result.files.append(write_dir_report(folder))
     return result

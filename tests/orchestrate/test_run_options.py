@@ -99,3 +99,57 @@ def test_run_on_a_sweep_file_names_orchestrate_sweep(tmp_path):
     assert "sweep_lw.yaml is a sweep file" in proc.stderr
     assert "orchestrate sweep scenarios/sweep_lw.yaml" in proc.stderr
     assert "scenarios/sweep_lw.yaml:" in proc.stderr
+
+
+RUN_LOADS_NOT = ("matplotlib", "dask", "distributed", "tqdm", "scipy", "pyarrow",
+                 "numpy.ma", "orchestrate.scenario.ssp", "orchestrate.run.error_estimate",
+                 "orchestrate.results.report", "orchestrate.results.panel_plot")
+
+
+def test_run_no_plot_imports_only_what_it_uses(fmus, tmp_path):
+    """`run --no-plot` of a short scenario (the progress bar on: it would appear after a
+    second) loads no plotting, report, SSP, sweep, error-estimate or progress-bar module;
+    `--report` loads plotting."""
+    import subprocess
+    import sys
+
+    path = scenario_file("closed_loop", fmus, tmp_path, **{"experiment/stop": 1.0})
+    code = ("import sys, contextlib, io\n"
+            "from orchestrate.cli import main\n"
+            "sys.argv = ['orchestrate', *sys.argv[1:]]\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    code = main()\n"
+            "print(' '.join(sorted(sys.modules)))\n"
+            "sys.exit(code)\n")
+
+    def loaded(*args: str) -> set[str]:
+        proc = subprocess.run([sys.executable, "-c", code, "run", str(path), *args],
+                              capture_output=True, text=True, cwd=ROOT)
+        assert proc.returncode == 0, proc.stderr
+        return set(proc.stdout.split())
+
+    def prefixes(modules: set[str]) -> set[str]:
+        return {p for p in RUN_LOADS_NOT for m in modules if m == p or m.startswith(p + ".")}
+
+    plain = loaded("--no-plot", "--out", str(tmp_path / "plain"))
+    assert {"numpy", "pydantic", "fmpy", "orchestrate.fmi.v2"} <= plain
+    assert prefixes(plain) == set()
+    reported = loaded("--report", "--out", str(tmp_path / "reported"))
+    assert {"matplotlib", "orchestrate.results.report"} <= prefixes(reported)
+
+
+def test_the_progress_bar_appears_after_its_delay_with_the_steps_so_far(monkeypatch):
+    from types import SimpleNamespace
+
+    from orchestrate.run import runner
+
+    system = SimpleNamespace(n_steps=100, name="s")
+    bar = runner._Progress(system)  # type: ignore[arg-type]
+    bar.update(3)
+    assert bar.bar is None                    # within the delay: no bar, no tqdm
+    monkeypatch.setattr(runner, "BAR_DELAY", 0.0)
+    bar.update(4)
+    assert bar.bar is not None and bar.bar.n == 7 and bar.bar.total == 100
+    bar.update(5)
+    assert bar.done == 12     # (a bar on no terminal is disabled, as tqdm's disable=None says)
+    bar.close()
