@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.fmi.description import FmuModel, Variable
-from orchestrate.fmi.fmu_io import call_name, extract, open_point, remove_extracted
+from orchestrate.fmi.fmu_io import call_name, extract, has_points, open_point, remove_extracted
 from orchestrate.fmi.instance import PointLog
 from orchestrate.fmi.names import REAL
 
@@ -85,6 +85,9 @@ def interface(model: FmuModel, finite_differences: bool = False) -> Interface:
     """How the FMU's derivatives and Jacobians can be had; NotLinearizable says why not.
     finite_differences=True ignores the FMU's directional derivatives."""
     name = model.path.name
+    if not has_points(model):
+        raise NotLinearizable(f"{name} is an FMI {model.fmi_version} FMU; trim and linearize "
+                              "take FMI 2.0 FMUs (yet)", "use an FMI 2.0 export of the model")
     pairs = [(model.variables[state], model.variables[der]) for state, der in model.states]
     if not pairs:
         raise NotLinearizable(f"{name} has no continuous states (its ModelStructure lists no "

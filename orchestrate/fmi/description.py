@@ -19,8 +19,15 @@ from typing import Any
 from orchestrate.errors import close_matches
 from orchestrate.fmi.names import BOOLEAN, ENUMERATION, INTEGER, REAL, STRING
 
-VERSIONS = ("2.0",)
-"""The FMI versions a version module serves (orchestrate.fmi.v2)."""
+VERSIONS = ("2.0", "3.0")
+"""The FMI versions a version module serves (orchestrate.fmi.v2, orchestrate.fmi.v3)."""
+
+# FMI 3.0 type -> the master's type: Float64 and Int32 travel as Real and Integer; the other
+# types keep their FMI 3.0 names (settable or not, never moved by the master yet)
+_TYPES_3 = {"Float64": REAL, "Int32": INTEGER, "Boolean": BOOLEAN, "String": STRING}
+MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
+MOVED_3 = frozenset({REAL, INTEGER})
+SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING})
 
 
 class FmuFileError(Exception):
@@ -38,8 +45,8 @@ class Variable:
 
     name: str
     vr: int
-    type: str            # Real, Integer, Boolean, String (Enumeration is handled as Integer)
-    causality: str
+    type: str            # Real, Integer, Boolean, String (2.0 Enumeration: Integer); FMI 3.0
+    causality: str       # Float64, Int32: Real, Integer; other 3.0 types: their own names
     variability: str
     initial: str | None
     start: str | None
@@ -121,6 +128,8 @@ class FmuModel:
     declared: dict[str, Declared] = field(default_factory=dict)
     generation_tool: str | None = None
     states: tuple[tuple[str, str], ...] = ()          # (state, its derivative) names
+    moved: frozenset[str] = MOVED_2      # the types the master records, connects, stimulates
+    arrays: frozenset[str] = frozenset()  # variables with <Dimension> (FMI 3.0)
 
     @property
     def model_name(self) -> str:
@@ -131,6 +140,25 @@ class FmuModel:
         """The units the FMU defines (fmpy's Unit, with BaseUnit)."""
         return list(self.description.unitDefinitions)
 
+    def moves(self, var: Variable) -> bool:
+        """Does the master record, connect and stimulate this variable?"""
+        return var.type in self.moved and var.name not in self.arrays
+
+    def not_moved(self, var: Variable) -> str:
+        """Why the master does not record, connect or stimulate var (for the message)."""
+        if var.name in self.arrays:
+            return (f"an array variable (FMI {self.fmi_version} <Dimension>); orchestrate "
+                    "does not record, connect or set arrays yet")
+        if var.type == STRING:
+            return "a String variable; String variables are never recorded or connected"
+        return (f"a {var.type} variable of an FMI {self.fmi_version} FMU; orchestrate records, "
+                f"connects and stimulates {', '.join(sorted(self.moved))} variables of "
+                f"FMI {self.fmi_version} FMUs")
+
+    def settable(self, var: Variable) -> bool:
+        """May the scenario set var as a parameter or start value?"""
+        return var.type in SETTABLE and var.name not in self.arrays
+
     def of_causality(self, causality: str) -> list[Variable]:
         return [v for v in self.variables.values() if v.causality == causality]
 
@@ -139,8 +167,10 @@ class FmuModel:
         return {name for deps in self.depends.values() for name in deps}
 
 
-def _type_name(mv: object) -> str:
+def _type_name(mv: object, version: str) -> str:
     kind = str(getattr(mv, "type", ""))
+    if version != "2.0":
+        return _TYPES_3.get(kind, kind)
     return INTEGER if kind == ENUMERATION else kind
 
 
@@ -166,6 +196,8 @@ def _declared(md: Any) -> dict[str, Declared]:
     out: dict[str, Declared] = {}
     for mv in md.modelVariables:
         kind = str(mv.type)
+        if md.fmiVersion != "2.0" and kind != ENUMERATION:
+            kind = _TYPES_3.get(kind, kind)
         dtype = getattr(mv, "declaredType", None)
         lo = _number(getattr(mv, "min", None))
         hi = _number(getattr(mv, "max", None))
@@ -211,6 +243,18 @@ def _states(md: Any) -> tuple[tuple[str, str], ...]:
     return tuple(pairs)
 
 
+def _refused(md: Any) -> tuple[str, str] | None:
+    """What of an FMU the master cannot run at all (message, fix), or None."""
+    if md.fmiVersion == "2.0":
+        return None
+    clocks = [str(mv.name) for mv in md.modelVariables if str(mv.type) == "Clock"]
+    if clocks:
+        return (f"declares clocks ({', '.join(clocks)}); orchestrate runs FMI 3.0 "
+                "Co-Simulation FMUs without clocks (clock activation is not supported yet)",
+                "export the FMU without clocks, or run it in an importer that activates them")
+    return None
+
+
 def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
     """Read an FMU's model description; FmuFileError when it is missing or no co-simulation
     FMU of a version in VERSIONS for this platform (cosimulation=False: Model Exchange also
@@ -245,10 +289,13 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         raise FmuFileError(f"has no binary for {fmpy.platform} (it has: "
                            f"{', '.join(platforms) or 'none'})",
                            "rebuild the FMU for this platform")
+    refused = _refused(md)
+    if refused is not None:
+        raise FmuFileError(*refused)
     variables: dict[str, Variable] = {}
     for mv in md.modelVariables:
         variables[mv.name] = Variable(
-            name=mv.name, vr=int(mv.valueReference), type=_type_name(mv),
+            name=mv.name, vr=int(mv.valueReference), type=_type_name(mv, md.fmiVersion),
             causality=str(mv.causality), variability=str(mv.variability),
             initial=mv.initial, start=None if mv.start is None else str(mv.start),
             unit=_unit(mv), description=mv.description)
@@ -270,7 +317,10 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
                     once_per_process=used.once_per_process, fmi_version=str(md.fmiVersion),
                     capabilities=used, model_exchange=me, co_simulation=cs,
                     default_experiment=_default_experiment(md), declared=_declared(md),
-                    generation_tool=md.generationTool, states=_states(md))
+                    generation_tool=md.generationTool, states=_states(md),
+                    moved=MOVED_2 if md.fmiVersion == "2.0" else MOVED_3,
+                    arrays=frozenset(str(mv.name) for mv in md.modelVariables
+                                     if getattr(mv, "dimensions", None)))
 
 
 def variable_hint(word: str, model: FmuModel, preferred: Sequence[str], what: str) -> str:

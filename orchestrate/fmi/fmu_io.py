@@ -1,6 +1,6 @@
 """The thin dispatch between an FMU file and its version module: extraction (``extract``,
 the one place an FMU is unpacked), and the instances of a model, made by the module of its
-FMI version (``open_instance``, ``open_point``; orchestrate.fmi.v2 for FMI 2.0).
+FMI version (``open_instance``, ``open_point``; orchestrate.fmi.v2 for FMI 2.0, v3 for 3.0).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from types import ModuleType
 from orchestrate.fmi.description import FmuModel
 from orchestrate.fmi.instance import Instance, PointInstance, PointLog
 
-_MODULES = {"2.0": "orchestrate.fmi.v2"}
+_MODULES = {"2.0": "orchestrate.fmi.v2", "3.0": "orchestrate.fmi.v3"}
 
 
 def version_module(model: FmuModel) -> ModuleType:
@@ -43,6 +43,12 @@ def open_instance(model: FmuModel, name: str, unzip_dir: Path) -> Instance:
     FMU does not instantiate."""
     instance: Instance = version_module(model).Slave(model, name, unzip_dir)
     return instance
+
+
+def has_points(model: FmuModel) -> bool:
+    """Does the model's version module make instances at operating points (trim,
+    linearize)?"""
+    return hasattr(version_module(model), "Point")
 
 
 def open_point(model: FmuModel, unzip_dir: Path, name: str, model_exchange: bool,

@@ -38,6 +38,7 @@ class Version:
     name: str                              # "2.0"
     c_types: dict[str, str]
     c_typedefs: dict[str, str]
+    values_counted: bool = False           # get and set also take the number of values
 
 
 class RawCall(NamedTuple):
@@ -99,6 +100,8 @@ class Instance(ABC):
     component: ctypes.c_void_p             # the instance pointer the raw calls take
     raw: RawCalls
     termination_said: str                  # a requested termination, in the FMI's words
+    step_pointers: tuple[ctypes.c_void_p, ...] = ()   # the step's output arguments (3.0)
+    terminate_flag: ctypes.c_bool | None = None       # set by a step that ends the run
 
     def __init__(self, model: FmuModel, name: str):
         self.model = model

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from orchestrate.fmi.names import Status
 from orchestrate.run.loop.loopsource import LoopWriter
 from orchestrate.run.plan import InstancePlan, Plan
 from orchestrate.run.recorder import PRE
@@ -54,9 +55,10 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
             w.call(indent, w.bind(f"take{i}_{j}", plan.buses[(PRE, call.kind)].take),
                    [w.bind(f"src{i}_{j}", call.source_index), "None",
                     w.bind(f"dst{i}_{j}", call.target), "'clip'"])
+        n = w.bind(f"sn{i}_{j}", call.n)
         w.checked_call(indent, i, call.name, w.bind(f"set{i}_{j}", call.function),
-                       [comp, w.bind(f"svr{i}_{j}", call.vrs), w.bind(f"sn{i}_{j}", call.n),
-                        w.bind(f"sp{i}_{j}", call.pointer)])
+                       [comp, w.bind(f"svr{i}_{j}", call.vrs), n,
+                        w.bind(f"sp{i}_{j}", call.pointer), *([n] if call.counted else [])])
 
 
 def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
@@ -65,18 +67,24 @@ def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     h_c = w.bind(f"h{i}", inst.h)
     if inst.multiple != 1:   # the last step of a multiple may end at the stop time
         h_c = w.step_size(h_c, inst.k_last_full)
-    do_step = inst.slave.raw.do_step
+    slave = inst.slave
+    do_step = slave.raw.do_step
+    outputs = [w.bind(f"so{i}_{j}", p) for j, p in enumerate(slave.step_pointers)]
     w.checked_call(indent, i, do_step.name, w.bind(f"step{i}", do_step.function),
-                   [comp, w.time, h_c, w.true])
+                   [comp, w.time, h_c, w.true, *outputs])
+    if slave.terminate_flag is not None:   # the step asked to end the run (FMI 3.0)
+        w.stop_if(indent, i, do_step.name, f"term{i}", slave.terminate_flag,
+                  int(Status.DISCARD))
 
 
 def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     i = inst.index
     comp = w.bind(f"c{i}", inst.slave.component)
     for j, call in enumerate(inst.gets):
+        n = w.bind(f"gn{i}_{j}", call.n)
         w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
-                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), w.bind(f"gn{i}_{j}", call.n),
-                        w.bind(f"gp{i}_{j}", call.pointer)])
+                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), n,
+                        w.bind(f"gp{i}_{j}", call.pointer), *([n] if call.counted else [])])
 
 
 def _at_step_start(w: LoopWriter, inst: InstancePlan, indent: int, *parts: Part) -> None:

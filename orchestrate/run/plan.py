@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from orchestrate.fmi.description import Variable
 from orchestrate.fmi.instance import Instance, RawFunction
-from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, FmuFailure
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
 from orchestrate.run.staging import Stimuli
@@ -53,6 +53,7 @@ class SetCall(NamedTuple):
     sources: tuple[int, ...]
     source_index: NDArray[np.intp]       # the sources as an index array ...
     target: NDArray[np.generic]          # ... for output_bus.take(source_index, None, target)
+    counted: bool = False                # the call also takes the value count (FMI 3.0)
 
 
 class GetCall(NamedTuple):
@@ -63,6 +64,11 @@ class GetCall(NamedTuple):
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
     pointer: ctypes.c_void_p
+    counted: bool = False                # the call also takes the value count (FMI 3.0)
+
+    def args(self, component: ctypes.c_void_p) -> tuple[object, ...]:
+        return ((component, self.vrs, self.n, self.pointer, self.n) if self.counted
+                else (component, self.vrs, self.n, self.pointer))
 
 
 def _bus(kind: str) -> str:
@@ -92,12 +98,12 @@ class InstancePlan:
         for call in self.sets:
             buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
             self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
-                                                call.pointer), t)
+                                                call.pointer,
+                                                *((call.n,) if call.counted else ())), t)
 
     def get_outputs(self, t: float) -> None:
         for call in self.gets:
-            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
-                                                call.pointer), t)
+            self.check(call.name, call.function(*call.args(self.slave.component)), t)
 
 
 @dataclass
@@ -166,7 +172,7 @@ def _layout(system: System) -> _Layout:
         lay.sets[name] = {t: [] for t in TYPES}
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
-            if var.type == STRING:
+            if not inst.model.moves(var):
                 continue
             if ref in system.inputs_set:
                 lay.sets[name][var.type].append(var)
@@ -207,7 +213,7 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
             vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
             n=ctypes.c_size_t(len(refs)), pointer=_pointer(bus_in, lo), kind=_bus(kind),
             lo=lo, sources=sources, source_index=np.array(sources, dtype=np.intp),
-            target=bus_in[lo:lo + len(refs)]))
+            target=bus_in[lo:lo + len(refs)], counted=slave.version.values_counted))
     return tuple(calls)
 
 
@@ -223,7 +229,8 @@ def _get_calls(lay: _Layout, name: str, slave: Instance,
         calls.append(GetCall(
             name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo)))
+            n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo),
+            counted=slave.version.values_counted))
     return tuple(calls)
 
 

@@ -181,6 +181,9 @@ def resolve(text: str, models: Mapping[str, FmuModel], where: Location, role: st
         raise UserError(f"{role}: {text} is a String variable; String variables are never "
                         f"recorded", where,
                         "record Real, Integer, Boolean and Enumeration variables")
+    if recordable and not model.moves(model.variables[var]):
+        raise UserError(f"{role}: {text} is {model.not_moved(model.variables[var])}", where,
+                        "leave it out of output.record")
     return ref
 
 
@@ -211,6 +214,9 @@ def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
             if var is None:
                 wanted = ("parameter",) if section == "parameters" else ("input", "output")
                 raise _unknown_variable(ref, model, where, section, wanted)
+            if not model.settable(var):
+                raise UserError(f"{ref} is {model.not_moved(var)}; it cannot be set either",
+                                where, "leave it at the FMU's start value")
             if section == "parameters" and var.causality != "parameter":
                 fix = ("set it under start:" if var.settable_before_init
                        else "it is calculated by the FMU and cannot be set")
@@ -290,6 +296,10 @@ def _connections(scenario: Scenario, instances: dict[str, InstanceDef]) -> list[
             raise UserError(f"connection {text!r}: String variables are never connected "
                             f"(orchestrate passes Real, Integer, Boolean and Enumeration "
                             f"values)", where, "set a String input under start: instead")
+        for ref, var, model in ((src, sv, src_model), (dst, dv, dst_model)):
+            if not model.moves(var):
+                raise UserError(f"connection {text!r}: {ref} is {model.not_moved(var)}", where,
+                                "remove the connection")
         if sv.type != dv.type:
             raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
                             f"{dv.type}", where, "connect variables of the same type")
@@ -322,6 +332,9 @@ def _stimuli(scenario: Scenario, instances: dict[str, InstanceDef],
             raise UserError(f"{role}: {ref} is a String input; stimuli drive Real, Integer, "
                             f"Boolean and Enumeration inputs", where,
                             "set a String input under start: instead")
+        if not model.moves(var):
+            raise UserError(f"{role}: {ref} is {model.not_moved(var)}", where,
+                            "set the input under start: instead")
         if ref in connected:
             conn = connected[ref]
             raise UserError(f"{role}: {ref} is already connected (line {conn.where.line}: "
@@ -376,7 +389,7 @@ def _default_record(instances: Mapping[str, InstanceDef], set_inputs: set[VarRef
     for name, inst in instances.items():
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
-            if var.type != STRING and (var.causality == "output" or ref in set_inputs):
+            if inst.model.moves(var) and (var.causality == "output" or ref in set_inputs):
                 refs.append(ref)
     return refs
 
@@ -393,7 +406,8 @@ def _record(scenario: Scenario, instances: Mapping[str, InstanceDef],
         where = scenario.where("output", "record", i)
         if any(ch in text for ch in "*?["):
             hits = [r for r in everything if fnmatch.fnmatchcase(str(r), text)
-                    and instances[r.instance].model.variables[r.variable].type != STRING]
+                    and instances[r.instance].model.moves(
+                        instances[r.instance].model.variables[r.variable])]
             if not hits:
                 raise UserError(f"output.record: {text!r} matches no variable", where,
                                 "patterns match instance.variable, e.g. heli.*")

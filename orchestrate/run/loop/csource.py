@@ -151,6 +151,21 @@ class CLoopWriter:
         self.add(indent, f"if (s) {{ if (s > {int(FAILED_ABOVE)}) FAIL({site}); warn[{site}]++; }}")
         a.sites.append((index, name))
 
+    def stop_if(self, indent: int, index: int, name: str, flag_name: str, flag: object,
+                status: int) -> None:
+        """Stop the loop as a call of instance `index` that returned `status` when the
+        C bool `flag` (a ctypes.c_bool the FMU set through a step argument) is true."""
+        a = self.args
+        if flag_name not in a.names:
+            a.objects[flag_name] = flag
+            a.keep.append(flag)
+            a.declare(f"const _Bool *const {flag_name} = (const _Bool *)ptr[{len(a.pointers)}];")
+            a.pointers.append(ctypes.addressof(flag))  # type: ignore[arg-type]
+            a.names[flag_name] = flag_name
+        site = len(a.sites)
+        self.add(indent, f"if (*{flag_name}) {{ s = {status}; FAIL({site}); }}")
+        a.sites.append((index, name))
+
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""
         self.lines.append((indent, f"if ({condition}) {{", True))

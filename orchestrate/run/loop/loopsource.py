@@ -146,6 +146,14 @@ class LoopWriter:
         self.add(indent + 2, f"raise StepFailed({index}, {name!r}, s, k)")
         self.add(indent + 1, f"WARNINGS[{index}][{name!r}] += 1")
 
+    def stop_if(self, indent: int, index: int, name: str, flag_name: str, flag: object,
+                status: int) -> None:
+        """Stop the loop as a call of instance `index` that returned `status` when the
+        C bool `flag` (a ctypes.c_bool the FMU set through a step argument) is true."""
+        flag_name = self.bind(flag_name, flag)
+        self.add(indent, f"if {flag_name}.value:")
+        self.add(indent + 1, f"raise StepFailed({index}, {name!r}, {status}, k)")
+
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""
         self.add(indent, f"if {condition}:")

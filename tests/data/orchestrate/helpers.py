@@ -74,3 +74,56 @@ def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     """python orchestrate ARGS, run from cwd exactly as a user would (no installation)."""
     return subprocess.run([sys.executable, str(ROOT / "orchestrate"), *args], cwd=cwd,
                           capture_output=True, text=True, timeout=120)
+
+
+FMI3_SRC = Path(__file__).resolve().parent / "fmi3"
+
+
+def fmi3_stubs(source: str, function_types: str) -> str:
+    """C definitions returning fmi3Error (NULL, nothing) for every function of fmpy's
+    fmi3FunctionTypes.h that source does not define: fmpy's FMU3Slave binds all of them."""
+    import re
+
+    defined = set(re.findall(r"^[A-Za-z][\w \*]*?\b(fmi3\w+)\s*\(", source, re.M))
+    out = ['#include "fmi3Functions.h"', ""]
+    for ret, name, params in re.findall(
+            r"typedef\s+([\w\* ]+?)\s*\b(fmi3\w+)TYPE\s*\(([^;]*?)\)\s*;", function_types, re.S):
+        if name in defined:
+            continue
+        body = {"void": "", "fmi3Instance": "return NULL;",
+                "const char*": "return NULL;"}.get(ret.replace(" ", ""), "return fmi3Error;")
+        out.append(f"{ret} {name}({params}) {{ {body} }}")
+    return "\n".join(out) + "\n"
+
+
+def build_fmi3(folder: Path) -> Path:
+    """Compile tests/data/orchestrate/fmi3/gain3.c (and stubs for the rest of the FMI 3.0
+    API) into folder/Gain3.fmu, an FMI 3.0 Co-Simulation FMU (once a session)."""
+    if "gain3" in _BUILT and _BUILT["gain3"].is_file():
+        return _BUILT["gain3"]
+    import fmpy
+    from fmpy import platform_tuple, sharedLibraryExtension
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler for the test-only FMI 3.0 FMU")
+    headers = Path(fmpy.__file__).parent / "c-code"
+    staging = folder / "gain3_staging"
+    staging.mkdir(parents=True, exist_ok=True)
+    source = (FMI3_SRC / "gain3.c").read_text(encoding="utf-8")
+    stubs = staging / "gain3_stubs.c"
+    stubs.write_text(fmi3_stubs(source, (headers / "fmi3FunctionTypes.h").read_text()),
+                     encoding="utf-8")
+    lib = staging / "binaries" / platform_tuple / f"Gain3{sharedLibraryExtension}"
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    subprocess.run([cc, "-std=c99", "-O1", "-fPIC", "-shared", "-Wall", f"-I{headers}",
+                    str(FMI3_SRC / "gain3.c"), str(stubs), "-o", str(lib), "-lm"],
+                   check=True, capture_output=True, text=True)
+    shutil.copyfile(FMI3_SRC / "modelDescription.xml", staging / "modelDescription.xml")
+    fmu = folder / "Gain3.fmu"
+    with zipfile.ZipFile(fmu, "w") as zf:
+        for path in sorted(staging.rglob("*")):
+            if path.is_file() and path.suffix != ".c":
+                zf.write(path, path.relative_to(staging).as_posix())
+    _BUILT["gain3"] = fmu
+    return fmu

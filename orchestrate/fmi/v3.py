@@ -1,0 +1,262 @@
+"""FMI 3.0 on fmpy: the ``Instance`` of orchestrate.fmi.instance for FMI 3.0 Co-Simulation
+FMUs, the logger callback, and the C names and C types of the step-loop functions.
+
+What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
+
+* ``fmi3InstantiateCoSimulation`` with ``eventModeUsed = false`` (an FMU with event mode then
+  handles its events inside ``fmi3DoStep``) and ``earlyReturnAllowed = false`` (an FMU that
+  might return early from a step must not), no intermediate update; the instance
+  environment tells the instances apart in the logger callback (fmpy's
+  ``FMU3Slave.instantiate`` passes none, so the call is made here).
+* The tolerance, start and stop time go to ``fmi3EnterInitializationMode`` (there is no
+  setupExperiment in FMI 3.0); after ``fmi3ExitInitializationMode`` the instance is in Step
+  Mode.
+* In the step loop, as for FMI 2.0, the C functions of the library fmpy loaded
+  (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
+  ``fmi3GetInt32``, ``fmi3SetFloat64``, ``fmi3SetInt32`` (each also takes the number of
+  values: ``Version.values_counted``) and ``fmi3DoStep`` with its four output arguments
+  (``Instance.step_pointers``). A step that sets ``terminateSimulation`` ends the run as a
+  requested termination does (``terminate_flag``).
+* Float64 and Int32 variables are recorded, connected and stimulated; Boolean and String
+  variables (and the other scalar types of FMI 3.0) only set as parameters and start values
+  where the master has a setter (Float64, Int32, Boolean, String).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import logging
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
+
+from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.fmi.instance import (
+    C_TRUE,
+    LOG_TARGETS,
+    Instance,
+    RawCall,
+    RawCalls,
+    Version,
+)
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, SlaveState, Status
+
+_C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean"}
+MOVED = (REAL, INTEGER)
+
+VERSION = Version(
+    name="3.0",
+    c_types={"fmi3SetFloat64": "fmi3SetFloat64TYPE", "fmi3SetInt32": "fmi3SetInt32TYPE",
+             "fmi3GetFloat64": "fmi3GetFloat64TYPE", "fmi3GetInt32": "fmi3GetInt32TYPE",
+             "fmi3DoStep": "fmi3DoStepTYPE"},
+    c_typedefs={   # fmi3FunctionTypes.h, spelt with plain C types (fmi3Boolean is bool)
+        "fmi3SetFloat64TYPE": "typedef int (*fmi3SetFloat64TYPE)(void *, const unsigned int *, "
+                              "size_t, const double *, size_t);",
+        "fmi3SetInt32TYPE": "typedef int (*fmi3SetInt32TYPE)(void *, const unsigned int *, "
+                            "size_t, const int *, size_t);",
+        "fmi3GetFloat64TYPE": "typedef int (*fmi3GetFloat64TYPE)(void *, const unsigned int *, "
+                              "size_t, double *, size_t);",
+        "fmi3GetInt32TYPE": "typedef int (*fmi3GetInt32TYPE)(void *, const unsigned int *, "
+                            "size_t, int *, size_t);",
+        "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
+                          "_Bool *, _Bool *, _Bool *, double *);"},
+    values_counted=True)
+
+_NAMES = {"GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState",
+          "FreeFMUstate": "FreeFMUState", "GetReal": "GetFloat64", "SetReal": "SetFloat64",
+          "GetInteger": "GetInt32", "SetInteger": "SetInt32"}
+
+
+def call_name(function: str) -> str:
+    """The C name of a call named version-free: "DoStep" -> "fmi3DoStep"."""
+    return "fmi3" + _NAMES.get(function, function)
+
+
+def _raw(dll: ctypes.CDLL, name: str) -> RawCall:
+    function = dll[name]   # a new function object; fmpy's own (with argtypes) stays untouched
+    function.restype = ctypes.c_int
+    function.argtypes = None  # type: ignore[assignment]  # ctypes: no conversion at all
+    return RawCall(name, function)
+
+
+def _load(model: FmuModel, unzip_dir: Path, name: str) -> FMU3Slave:
+    """The fmpy object of an instance; loads the FMU's binary (the one place a library is
+    loaded for FMI 3.0)."""
+    identifier = (model.model_identifier if model.co_simulation is None
+                  else model.co_simulation.model_identifier)
+    return FMU3Slave(guid=model.guid, unzipDirectory=str(unzip_dir),
+                     modelIdentifier=identifier, instanceName=name)
+
+
+class Slave(Instance):
+    """One FMI 3.0 co-simulation instance: fmpy's FMU3Slave plus prepared raw calls, the
+    step's output arguments and its log."""
+
+    version = VERSION
+    termination_said = "fmi3DoStep returned terminateSimulation = true"
+
+    def __init__(self, model: FmuModel, name: str, unzip_dir: Path):
+        super().__init__(model, name)
+        log = self.log
+
+        def message(_env: object, status: int, category: bytes | None,
+                    text: bytes | None) -> None:
+            try:
+                log.message(status, (category or b"").decode("utf-8", "replace"),
+                            (text or b"").decode("utf-8", "replace"))
+            except Exception:  # pragma: no cover - never let an exception cross into C
+                logging.getLogger("orchestrate").exception("while forwarding an FMU log "
+                                                           "message")
+
+        self._logger = fmi3LogMessageCallback(message)
+        self._intermediate = fmi3IntermediateUpdateCallback()
+        self.fmu = _load(model, unzip_dir, name)
+        resources = str(unzip_dir / "resources") + "/"
+        required = (ctypes.c_uint * 0)()
+        component = self.fmu.fmi3InstantiateCoSimulation(
+            name.encode("utf-8"), model.guid.encode("utf-8"), resources.encode("utf-8"),
+            False, True, False, False, required, 0, ctypes.c_void_p(self.env),
+            self._logger, self._intermediate)
+        if not component:
+            self.fmu.freeLibrary()
+            LOG_TARGETS.pop(self.env, None)
+            raise FmuFailure(name, "fmi3InstantiateCoSimulation", Status.ERROR, 0.0,
+                             log.last_problem or "fmi3InstantiateCoSimulation returned NULL")
+        self.fmu.component = component
+        self.state = SlaveState.INSTANTIATED
+        self.component = ctypes.c_void_p(component)
+        dll: ctypes.CDLL = self.fmu.dll
+        self.raw = RawCalls(
+            get={t: _raw(dll, f"fmi3Get{_C_NAMES[t]}") for t in MOVED},
+            set={t: _raw(dll, f"fmi3Set{_C_NAMES[t]}") for t in MOVED},
+            do_step=_raw(dll, "fmi3DoStep"))
+        self._event = ctypes.c_bool(False)
+        self.terminate_flag = ctypes.c_bool(False)
+        self._early = ctypes.c_bool(False)
+        self._last = ctypes.c_double(0.0)
+        self.step_pointers = tuple(ctypes.c_void_p(ctypes.addressof(x)) for x in (
+            self._event, self.terminate_flag, self._early, self._last))
+        self._experiment: tuple[float | None, float, float] = (None, 0.0, 0.0)
+
+    def call_name(self, function: str) -> str:
+        return call_name(function)
+
+    def call(self, function: str, time: float, action: Callable[[], object]) -> None:
+        """Run one fmpy call; FmuFailure on Discard, Error or Fatal; a Warning is counted."""
+        try:
+            result = action()
+        except FMICallException as exc:
+            raise self.failure(function, exc.status, time) from None
+        if isinstance(result, int) and result == Status.WARNING:
+            self.warnings[function] += 1
+
+    def step(self, t: float, h: float) -> None:
+        self.check("fmi3DoStep", self.raw.do_step.function(
+            self.component, ctypes.c_double(t), ctypes.c_double(h), C_TRUE,
+            *self.step_pointers), t)
+        if self.terminate_flag.value:
+            raise self.failure("fmi3DoStep", Status.DISCARD, t)
+
+    def terminated(self) -> bool:
+        """Did the last fmi3DoStep set terminateSimulation?"""
+        return bool(self.terminate_flag.value)
+
+    def last_successful_time(self) -> float | None:
+        """The lastSuccessfulTime of the last fmi3DoStep."""
+        return float(self._last.value)
+
+    # -- FMU state ---------------------------------------------------------------------------
+    def get_state(self, handle: ctypes.c_void_p | None = None) -> ctypes.c_void_p:
+        state = handle if handle is not None else ctypes.c_void_p()
+        self.call("fmi3GetFMUState", 0.0,
+                  lambda: self.fmu.fmi3GetFMUState(self.fmu.component, ctypes.byref(state)))
+        return state
+
+    def set_state(self, state: ctypes.c_void_p, time: float) -> None:
+        self.call("fmi3SetFMUState", time,
+                  lambda: self.fmu.fmi3SetFMUState(self.fmu.component, state))
+        if self.state is SlaveState.DISCARDED:
+            self.state = SlaveState.STEPPING
+
+    def free_state(self, state: ctypes.c_void_p) -> None:
+        with contextlib.suppress(FMICallException):
+            self.fmu.fmi3FreeFMUState(self.fmu.component, ctypes.byref(state))
+
+    # -- life cycle ----------------------------------------------------------------------------
+    def setup(self, tolerance: float | None, start: float, stop: float) -> None:
+        """FMI 3.0 takes these at fmi3EnterInitializationMode."""
+        self.log.last_problem = None
+        self._experiment = (tolerance, start, stop)
+
+    def set_values(self, values: Sequence[tuple[Variable, object]], time: float) -> None:
+        """Parameters and start values: Float64 and Int32 through the raw calls, Boolean and
+        String through fmpy; one call per type."""
+        by_type: dict[str, list[tuple[int, object]]] = {}
+        for var, value in values:
+            by_type.setdefault(var.type, []).append((var.vr, value))
+        fmu, c = self.fmu, self.fmu.component
+        for kind in MOVED:
+            pairs = by_type.get(kind)
+            if pairs:
+                n = len(pairs)
+                vrs = (ctypes.c_uint * n)(*(vr for vr, _ in pairs))
+                vals: ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int] = (
+                    (ctypes.c_double * n)(*(float(v) for _, v in pairs))  # type: ignore[arg-type]
+                    if kind == REAL else
+                    (ctypes.c_int * n)(*(int(v) for _, v in pairs)))  # type: ignore[call-overload]
+                call = self.raw.set[kind]
+                self.check(call.name, call.function(self.component, vrs, ctypes.c_size_t(n),
+                                                    vals, ctypes.c_size_t(n)), time)
+        pairs = by_type.get(BOOLEAN)
+        if pairs:
+            vrs = (ctypes.c_uint * len(pairs))(*(vr for vr, _ in pairs))
+            bools = (ctypes.c_bool * len(pairs))(*(bool(v) for _, v in pairs))
+            self.call("fmi3SetBoolean", time,
+                      lambda: fmu.fmi3SetBoolean(c, vrs, len(pairs), bools, len(pairs)))
+        pairs = by_type.get(STRING)
+        if pairs:
+            vrs_s = (ctypes.c_uint * len(pairs))(*(vr for vr, _ in pairs))
+            texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
+            self.call("fmi3SetString", time,
+                      lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
+
+    def enter_initialization(self, time: float) -> None:
+        tolerance, start, stop = self._experiment
+        self.call("fmi3EnterInitializationMode", time, lambda: self.fmu.fmi3EnterInitializationMode(
+            self.fmu.component, tolerance is not None, tolerance or 0.0, start, True, stop))
+        self.state = SlaveState.INITIALIZATION
+
+    def exit_initialization(self, time: float) -> None:
+        self.call("fmi3ExitInitializationMode", time,
+                  lambda: self.fmu.fmi3ExitInitializationMode(self.fmu.component))
+        self.state = SlaveState.STEPPING
+
+    def terminate(self, time: float) -> None:
+        if self.state in (SlaveState.STEPPING, SlaveState.DISCARDED):
+            self.call("fmi3Terminate", time, lambda: self.fmu.fmi3Terminate(self.fmu.component))
+            self.state = SlaveState.TERMINATED
+
+    def reset(self) -> None:
+        if self.state is SlaveState.INSTANTIATED:
+            return
+        if self.state is SlaveState.FATAL:
+            raise FmuFailure(self.name, "fmi3Reset", Status.FATAL, 0.0,
+                             "the instance returned Fatal before; it cannot be reset")
+        self.call("fmi3Reset", 0.0, lambda: self.fmu.fmi3Reset(self.fmu.component))
+        self.terminate_flag.value = False
+        self.state = SlaveState.INSTANTIATED
+
+    def free(self) -> None:
+        if self.state is SlaveState.FREED:
+            return
+        try:
+            if self.state is not SlaveState.FATAL:
+                self.fmu.freeInstance()   # also unloads the library
+            else:
+                self.fmu.freeLibrary()
+        finally:
+            self.state = SlaveState.FREED
+            LOG_TARGETS.pop(self.env, None)

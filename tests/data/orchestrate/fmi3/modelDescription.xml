@@ -1,0 +1,37 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- Test-only FMI 3.0 FMU for the orchestrator's tests (tests/data/orchestrate/fmi3/gain3.c). -->
+<fmiModelDescription fmiVersion="3.0" modelName="Gain3"
+  instantiationToken="{3f1c2a10-0000-4000-8000-gain3fmi3000}"
+  description="Test FMU: y = k*u (feedthrough), x' = u (explicit Euler), no = 3*ni, bo = !bi"
+  generationTool="hand-written" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="Gain3" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUState="true" canBeInstantiatedOnlyOncePerProcess="false"/>
+  <UnitDefinitions>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+  </UnitDefinitions>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Float64 name="u" valueReference="1" causality="input" variability="continuous" start="0" unit="rad"/>
+    <Float64 name="y" valueReference="2" causality="output" variability="continuous" unit="rad"/>
+    <Float64 name="x" valueReference="3" causality="output" variability="continuous" initial="exact" start="0"/>
+    <Float64 name="k" valueReference="4" causality="parameter" variability="fixed" start="2"/>
+    <Int32 name="ni" valueReference="5" causality="input" variability="discrete" start="0"/>
+    <Int32 name="no" valueReference="6" causality="output" variability="discrete"/>
+    <Int32 name="steps" valueReference="7" causality="output" variability="discrete" initial="exact" start="0"/>
+    <Float64 name="t_end" valueReference="8" causality="parameter" variability="fixed" start="1e300"/>
+    <Boolean name="bi" valueReference="9" causality="input" variability="discrete" start="false"/>
+    <Boolean name="bo" valueReference="10" causality="output" variability="discrete"/>
+    <Float64 name="discard_at" valueReference="11" causality="parameter" variability="fixed" start="1e300"/>
+    <Float64 name="h_max" valueReference="13" causality="parameter" variability="fixed" start="1e300"/>
+    <String name="label" valueReference="12" causality="parameter" variability="fixed">
+      <Start value="gain3"/>
+    </String>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="2" dependencies="1"/>
+    <Output valueReference="3" dependencies=""/>
+    <Output valueReference="6" dependencies="5"/>
+    <Output valueReference="7" dependencies=""/>
+    <Output valueReference="10" dependencies="9"/>
+  </ModelStructure>
+</fmiModelDescription>

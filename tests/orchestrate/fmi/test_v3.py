@@ -1,0 +1,178 @@
+"""FMI 3.0 Co-Simulation FMUs through orchestrate.fmi.v3: the test-only Gain3.fmu
+(tests/data/orchestrate/fmi3/gain3.c, built against fmpy's FMI 3.0 headers) alone and mixed
+with the FMI 2.0 Probe.fmu, in both step loops, against fmpy.simulate_fmu and hand-computed
+values; requested termination (terminateSimulation), Discard and its retry; what is refused."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+
+from orchestrate import UserError, run_scenario, scenario_from_dict
+from orchestrate.control.evaluator import NotLinearizable, interface
+from orchestrate.fmi.description import FmuFileError, read_model
+from orchestrate.run.recorder import read_csv
+from tests.data.orchestrate import helpers
+
+H = 0.01
+
+
+@pytest.fixture(scope="module")
+def gain3(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("gain3"))
+
+
+@pytest.fixture(scope="module")
+def probe(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_probe(tmp_path_factory.mktemp("probe"))
+
+
+def _run(data: dict, tmp: Path, name: str, loop: str):
+    scenario = scenario_from_dict({**data, "output": {"dir": str(tmp / f"{name}_{loop}"),
+                                                      "plot": False}}, base_dir=tmp)
+    return run_scenario(scenario, loop=loop)
+
+
+def _both(data: dict, tmp: Path, name: str):
+    """The run with the C loop and the Python loop; their CSV files are byte-identical."""
+    c, py = _run(data, tmp, name, "c"), _run(data, tmp, name, "python")
+    assert c.loop == "c" and py.loop == "python"
+    assert c.csv.read_bytes() == py.csv.read_bytes()
+    return c
+
+
+def _alone(gain3: Path, **parameters: object) -> dict:
+    return {"fmus": {"g": {"path": str(gain3), "parameters": {"k": 3.0, **parameters}}},
+            "stimuli": {"g.u": {"type": "sine", "amplitude": 1.0, "frequency": 1.0},
+                        "g.ni": {"type": "step", "time": 0.5, "after": 4}},
+            "experiment": {"stop": 1.0, "step": H}}
+
+
+def test_the_description_of_an_fmi3_fmu_is_version_free(gain3):
+    model = read_model(gain3)
+    assert model.fmi_version == "3.0"
+    types = {v.name: v.type for v in model.variables.values()}
+    assert types["u"] == "Real" and types["ni"] == "Integer" and types["bi"] == "Boolean"
+    assert model.moves(model.variables["y"]) and not model.moves(model.variables["bo"])
+    assert model.capabilities is not None and model.capabilities.can_get_and_set_state
+    assert model.depends["y"] == ("u",) and model.depends["x"] == ()
+
+
+def test_gain3_alone_agrees_with_fmpy_and_with_the_hand_computed_values(gain3, tmp_path):
+    result = _both(_alone(gain3, label="hello"), tmp_path, "alone")
+    data = read_csv(result.csv)
+    n = round(1.0 / H)
+    t = np.arange(n + 1) * H
+    u = np.sin(2 * math.pi * t)
+    # by hand: y read after the step from t_k is k*u(t_k); x(t_k+1) = x(t_k) + h*u(t_k)
+    np.testing.assert_allclose(data["g.y"][1:], 3.0 * u[:-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data["g.x"][1:], np.cumsum(H * u[:-1]), rtol=0, atol=1e-12)
+    assert list(data["g.steps"]) == list(range(n + 1))
+    assert list(data["g.no"][1:]) == [12 if tk >= 0.5 - 1e-9 else 0 for tk in t[:-1]]
+    # fmpy.simulate_fmu on the same FMU with the same inputs
+    table = np.zeros(n + 1, dtype=[("time", float), ("u", float), ("ni", np.int32),
+                                   ("bi", np.bool_)])
+    table["time"], table["u"], table["ni"] = t, u, np.where(t >= 0.5 - 1e-9, 4, 0)
+    ref = fmpy.simulate_fmu(str(gain3), start_time=0.0, stop_time=1.0, step_size=H,
+                            output_interval=H, input=table, start_values={"k": 3.0},
+                            output=["y", "x", "no", "steps"])
+    assert len(ref) == len(data)
+    for name in ("y", "x", "no", "steps"):
+        np.testing.assert_allclose(data[f"g.{name}"], ref[name], rtol=0, atol=1e-12)
+    assert "label = hello" in result.log.read_text(encoding="utf-8")
+
+
+def test_a_system_of_fmi2_and_fmi3_fmus(gain3, probe, tmp_path):
+    data = {"fmus": {"p": {"path": str(probe), "parameters": {"gain": 2.0}},
+                     "g": {"path": str(gain3)}},
+            "connections": ["p.y -> g.u", "p.ko -> g.ni"],
+            "stimuli": {"p.u": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0},
+                        "p.ki": {"type": "step", "time": 0.3, "after": 5}},
+            "experiment": {"stop": 1.0, "step": H}}
+    for algorithm in ("gauss-seidel", "jacobi"):
+        result = _both({**data, "algorithm": algorithm}, tmp_path, f"mixed_{algorithm}")
+        rows = read_csv(result.csv)
+        t = rows["time"]
+        ramp = np.clip(t, 0.0, 1.0)
+        # Gauss-Seidel: p before g, so g steps from t_k with p.y = 2*ramp(t_k) of this step;
+        # Jacobi: g gets p's outputs read at t_k (after p's previous step: one step late)
+        seen = 2.0 * ramp[:-1] if algorithm == "gauss-seidel" else np.r_[0.0, 2.0 * ramp[:-2]]
+        np.testing.assert_allclose(rows["g.y"][1:], 2.0 * seen, rtol=0, atol=1e-12)
+        ki = np.where(t[:-1] >= 0.3 - 1e-9, 5, 0)
+        got = ki if algorithm == "gauss-seidel" else np.r_[0, ki[:-1]]
+        assert list(rows["g.no"][1:]) == list(6 * got)
+
+
+def test_terminate_simulation_ends_the_run_as_a_requested_termination(gain3, tmp_path):
+    result = _both(_alone(gain3, t_end=0.505), tmp_path, "term")
+    assert result.status == "terminated" and result.failure is None
+    ended = result.termination
+    assert ended is not None and ended.instance == "g" and ended.time == pytest.approx(0.5)
+    assert "terminateSimulation" in str(ended)
+    data = read_csv(result.csv)
+    assert data["time"][-1] == pytest.approx(0.5)
+
+
+def test_a_discarded_fmi3_step_is_rolled_back_and_retried(gain3, tmp_path):
+    refused = _both(_alone(gain3, discard_at=0.3, h_max=0.006), tmp_path, "refused")
+    assert refused.ok and refused.retries == 70    # every step from 0.3 on, once
+    rows = read_csv(refused.csv)
+    # by hand: before 0.3 one Euler step of h per macro step; from 0.3 on two of h/2, the
+    # stimulus sampled at each substep (docs/scenario.md, "What an FMU may do")
+    x, xs, ys = 0.0, [0.0], [0.0]
+    for k in range(100):
+        t = k * H
+        if t < 0.3 - 1e-9:
+            x += H * math.sin(2 * math.pi * t)
+            ys.append(3.0 * math.sin(2 * math.pi * t))
+        else:
+            for j in range(2):
+                x += H / 2 * math.sin(2 * math.pi * (t + j * H / 2))
+            ys.append(3.0 * math.sin(2 * math.pi * (t + H / 2)))
+        xs.append(x)
+    np.testing.assert_allclose(rows["g.x"], xs, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows["g.y"], ys, rtol=0, atol=1e-12)
+    # 30 steps, then 70 steps of two completed substeps each (the refused calls do not count)
+    assert rows["g.steps"][-1] == 30 + 2 * 70
+
+
+def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, tmp_path):
+    base = _alone(gain3)
+    with pytest.raises(UserError, match=r"g\.bo is a Boolean variable of an FMI 3\.0 FMU"):
+        scenario = scenario_from_dict({**base, "output": {"record": ["g.bo"]}},
+                                      base_dir=tmp_path)
+        run_scenario(scenario)
+    with pytest.raises(UserError, match=r"g\.bi is a Boolean variable of an FMI 3\.0 FMU"):
+        run_scenario(scenario_from_dict({**base, "stimuli": {**base["stimuli"], "g.bi": 1}},
+                                        base_dir=tmp_path))
+    # a Boolean start value is set (through fmi3SetBoolean): bo = !bi is not recorded, but
+    # the run goes through
+    ok = run_scenario(scenario_from_dict(
+        {**base, "fmus": {"g": {"path": str(gain3), "start": {"bi": True}}},
+         "output": {"dir": str(tmp_path / "bi"), "plot": False}}, base_dir=tmp_path))
+    assert ok.ok and "g.bo" not in ok.data.dtype.names
+
+
+def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
+    with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
+        interface(read_model(gain3, cosimulation=False))
+    clocked = tmp_path / "Clocked.fmu"
+    shutil.copyfile(gain3, clocked)
+    with zipfile.ZipFile(gain3) as zin:
+        md = zin.read("modelDescription.xml").decode()
+        files = {n: zin.read(n) for n in zin.namelist()}
+    files["modelDescription.xml"] = md.replace(
+        "</ModelVariables>", '<Clock name="tick" valueReference="20" causality="input" '
+        'variability="discrete" intervalVariability="constant" intervalDecimal="0.1"/>'
+        "</ModelVariables>").encode()
+    with zipfile.ZipFile(clocked, "w") as zout:
+        for name, content in files.items():
+            zout.writestr(name, content)
+    with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
+        read_model(clocked)
