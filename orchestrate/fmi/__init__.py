@@ -14,6 +14,7 @@ instance     the version-free interface: ``Instance`` (co-simulation), ``PointIn
              (trim, linearize), ``RawCalls`` and ``Version`` (C names and types), the log
 fmu_io       the thin dispatch: extraction, and the version module that makes the instances
 v2           FMI 2.0 on fmpy.fmi2 (the only module here that imports it)
+v3           FMI 3.0 Co-Simulation on fmpy.fmi3 (docs/scenario.md, "FMI 3.0")
 info         an FMU's interface table (``orchestrate info``)
 
 Nothing outside this package imports fmpy's version modules or names an FMI version's
