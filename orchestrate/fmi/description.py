@@ -22,11 +22,12 @@ from orchestrate.fmi.names import BOOLEAN, ENUMERATION, INTEGER, REAL, STRING
 VERSIONS = ("2.0", "3.0")
 """The FMI versions a version module serves (orchestrate.fmi.v2, orchestrate.fmi.v3)."""
 
-# FMI 3.0 type -> the master's type: Float64 and Int32 travel as Real and Integer; the other
+# FMI 3.0 type -> the master's type: Float64, Int32 and Boolean travel as Real, Integer and
+# Boolean (a Boolean on the Integer bus, converted at its get and set); the other
 # types keep their FMI 3.0 names (settable or not, never moved by the master yet)
 _TYPES_3 = {"Float64": REAL, "Int32": INTEGER, "Boolean": BOOLEAN, "String": STRING}
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
-MOVED_3 = frozenset({REAL, INTEGER})
+MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
 SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING})
 
 

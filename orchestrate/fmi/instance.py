@@ -39,6 +39,7 @@ class Version:
     c_types: dict[str, str]
     c_typedefs: dict[str, str]
     values_counted: bool = False           # get and set also take the number of values
+    boolean_bytes: bool = False            # Booleans are C bool (1 byte), not int
 
 
 class RawCall(NamedTuple):

@@ -13,13 +13,13 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   Mode.
 * In the step loop, as for FMI 2.0, the C functions of the library fmpy loaded
   (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
-  ``fmi3GetInt32``, ``fmi3SetFloat64``, ``fmi3SetInt32`` (each also takes the number of
-  values: ``Version.values_counted``) and ``fmi3DoStep`` with its four output arguments
-  (``Instance.step_pointers``). A step that sets ``terminateSimulation`` ends the run as a
-  requested termination does (``terminate_flag``).
-* Float64 and Int32 variables are recorded, connected and stimulated; Boolean and String
-  variables (and the other scalar types of FMI 3.0) only set as parameters and start values
-  where the master has a setter (Float64, Int32, Boolean, String).
+  ``fmi3GetInt32``, ``fmi3GetBoolean`` and the sets (each also takes the number of values:
+  ``Version.values_counted``; a Boolean is a C bool, so the plan converts it through a bool
+  array at each get and set: ``Version.boolean_bytes``) and ``fmi3DoStep`` with its four
+  output arguments (``Instance.step_pointers``). A step that sets ``terminateSimulation``
+  ends the run as a requested termination does (``terminate_flag``).
+* Float64, Int32 and Boolean variables are recorded, connected and stimulated; String
+  variables set as parameters and start values; the other types of FMI 3.0 are not used.
 """
 
 from __future__ import annotations
@@ -45,12 +45,13 @@ from orchestrate.fmi.instance import (
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, SlaveState, Status
 
 _C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean"}
-MOVED = (REAL, INTEGER)
+MOVED = (REAL, INTEGER, BOOLEAN)
 
 VERSION = Version(
     name="3.0",
     c_types={"fmi3SetFloat64": "fmi3SetFloat64TYPE", "fmi3SetInt32": "fmi3SetInt32TYPE",
              "fmi3GetFloat64": "fmi3GetFloat64TYPE", "fmi3GetInt32": "fmi3GetInt32TYPE",
+             "fmi3SetBoolean": "fmi3SetBooleanTYPE", "fmi3GetBoolean": "fmi3GetBooleanTYPE",
              "fmi3DoStep": "fmi3DoStepTYPE"},
     c_typedefs={   # fmi3FunctionTypes.h, spelt with plain C types (fmi3Boolean is bool)
         "fmi3SetFloat64TYPE": "typedef int (*fmi3SetFloat64TYPE)(void *, const unsigned int *, "
@@ -61,9 +62,13 @@ VERSION = Version(
                               "size_t, double *, size_t);",
         "fmi3GetInt32TYPE": "typedef int (*fmi3GetInt32TYPE)(void *, const unsigned int *, "
                             "size_t, int *, size_t);",
+        "fmi3SetBooleanTYPE": "typedef int (*fmi3SetBooleanTYPE)(void *, const unsigned int *, "
+                              "size_t, const _Bool *, size_t);",
+        "fmi3GetBooleanTYPE": "typedef int (*fmi3GetBooleanTYPE)(void *, const unsigned int *, "
+                              "size_t, _Bool *, size_t);",
         "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
                           "_Bool *, _Bool *, _Bool *, double *);"},
-    values_counted=True)
+    values_counted=True, boolean_bytes=True)
 
 _NAMES = {"GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState",
           "FreeFMUstate": "FreeFMUState", "GetReal": "GetFloat64", "SetReal": "SetFloat64",
@@ -198,7 +203,7 @@ class Slave(Instance):
         for var, value in values:
             by_type.setdefault(var.type, []).append((var.vr, value))
         fmu, c = self.fmu, self.fmu.component
-        for kind in MOVED:
+        for kind in (REAL, INTEGER):
             pairs = by_type.get(kind)
             if pairs:
                 n = len(pairs)

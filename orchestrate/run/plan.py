@@ -54,6 +54,7 @@ class SetCall(NamedTuple):
     source_index: NDArray[np.intp]       # the sources as an index array ...
     target: NDArray[np.generic]          # ... for output_bus.take(source_index, None, target)
     counted: bool = False                # the call also takes the value count (FMI 3.0)
+    scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call sends (FMI 3.0)
 
 
 class GetCall(NamedTuple):
@@ -65,6 +66,10 @@ class GetCall(NamedTuple):
     n: ctypes.c_size_t
     pointer: ctypes.c_void_p
     counted: bool = False                # the call also takes the value count (FMI 3.0)
+    scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call fills (FMI 3.0)
+    kind: str = "real"                   # bus kind
+    lo: int = 0                          # its region of the output bus starts here ...
+    target: NDArray[np.generic] | None = None   # ... and is this view (with a scratch)
 
     def args(self, component: ctypes.c_void_p) -> tuple[object, ...]:
         return ((component, self.vrs, self.n, self.pointer, self.n) if self.counted
@@ -97,6 +102,9 @@ class InstancePlan:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
         for call in self.sets:
             buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+            if call.scratch is not None:
+                for pos, value in enumerate(call.target.tolist()):
+                    call.scratch[pos] = value
             self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
                                                 call.pointer,
                                                 *((call.n,) if call.counted else ())), t)
@@ -104,6 +112,8 @@ class InstancePlan:
     def get_outputs(self, t: float) -> None:
         for call in self.gets:
             self.check(call.name, call.function(*call.args(self.slave.component)), t)
+            if call.scratch is not None and call.target is not None:
+                call.target[:] = list(call.scratch)
 
 
 @dataclass
@@ -196,6 +206,18 @@ def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
     return lay.out_slot[driver.src]
 
 
+def _scratch(slave: Instance, kind: str, n: int) -> ctypes.Array[ctypes.c_bool] | None:
+    """The C bools a Boolean get or set goes through when the FMI version's Boolean is a
+    byte (FMI 3.0); None when the call reads and writes the Integer bus directly."""
+    if kind == BOOLEAN and slave.version.boolean_bytes:
+        return (ctypes.c_bool * n)()
+    return None
+
+
+def _address(array: ctypes.Array[ctypes.c_bool]) -> ctypes.c_void_p:
+    return ctypes.c_void_p(ctypes.addressof(array))
+
+
 def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
     calls: list[SetCall] = []
@@ -208,12 +230,15 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
         bus_in = buses[(POST, _bus(kind))]
         sources = tuple(_source_slot(system, lay, r) for r in refs)
         raw = slave.raw.set[kind]
+        scratch = _scratch(slave, kind, len(refs))
         calls.append(SetCall(
             name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(refs)), pointer=_pointer(bus_in, lo), kind=_bus(kind),
-            lo=lo, sources=sources, source_index=np.array(sources, dtype=np.intp),
-            target=bus_in[lo:lo + len(refs)], counted=slave.version.values_counted))
+            n=ctypes.c_size_t(len(refs)),
+            pointer=_pointer(bus_in, lo) if scratch is None else _address(scratch),
+            kind=_bus(kind), lo=lo, sources=sources,
+            source_index=np.array(sources, dtype=np.intp), target=bus_in[lo:lo + len(refs)],
+            counted=slave.version.values_counted, scratch=scratch))
     return tuple(calls)
 
 
@@ -226,11 +251,15 @@ def _get_calls(lay: _Layout, name: str, slave: Instance,
             continue
         lo = lay.out_slot[VarRef(name, variables[0].name)]
         raw = slave.raw.get[kind]
+        scratch = _scratch(slave, kind, len(variables))
         calls.append(GetCall(
             name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo),
-            counted=slave.version.values_counted))
+            n=ctypes.c_size_t(len(variables)),
+            pointer=(_pointer(buses[(PRE, _bus(kind))], lo) if scratch is None
+                     else _address(scratch)),
+            counted=slave.version.values_counted, scratch=scratch, kind=_bus(kind), lo=lo,
+            target=buses[(PRE, _bus(kind))][lo:lo + len(variables)]))
     return tuple(calls)
 
 

@@ -103,6 +103,10 @@ class CLoopWriter:
                          f"(const unsigned int *)ptr[{len(args.pointers)}];")
             args.pointers.append(ctypes.addressof(value))
             expr = name
+        elif isinstance(value, ctypes.Array) and value._type_ is ctypes.c_bool:  # C bools
+            args.declare(f"_Bool *const {name} = (_Bool *)ptr[{len(args.pointers)}];")
+            args.pointers.append(ctypes.addressof(value))
+            expr = name
         elif isinstance(value, ctypes.c_void_p):        # a component, a pointer into a bus
             args.declare(f"void *const {name} = ptr[{len(args.pointers)}];")
             args.pointers.append(value.value or 0)

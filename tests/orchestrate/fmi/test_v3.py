@@ -50,7 +50,8 @@ def _both(data: dict, tmp: Path, name: str):
 def _alone(gain3: Path, **parameters: object) -> dict:
     return {"fmus": {"g": {"path": str(gain3), "parameters": {"k": 3.0, **parameters}}},
             "stimuli": {"g.u": {"type": "sine", "amplitude": 1.0, "frequency": 1.0},
-                        "g.ni": {"type": "step", "time": 0.5, "after": 4}},
+                        "g.ni": {"type": "step", "time": 0.5, "after": 4},
+                        "g.bi": {"type": "square", "period": 0.2, "first": 0, "second": 1}},
             "experiment": {"stop": 1.0, "step": H}}
 
 
@@ -59,7 +60,8 @@ def test_the_description_of_an_fmi3_fmu_is_version_free(gain3):
     assert model.fmi_version == "3.0"
     types = {v.name: v.type for v in model.variables.values()}
     assert types["u"] == "Real" and types["ni"] == "Integer" and types["bi"] == "Boolean"
-    assert model.moves(model.variables["y"]) and not model.moves(model.variables["bo"])
+    assert types["big"] == "Int64" and types["label"] == "String"
+    assert model.moves(model.variables["bo"]) and not model.moves(model.variables["big"])
     assert model.capabilities is not None and model.capabilities.can_get_and_set_state
     assert model.depends["y"] == ("u",) and model.depends["x"] == ()
 
@@ -75,15 +77,18 @@ def test_gain3_alone_agrees_with_fmpy_and_with_the_hand_computed_values(gain3, t
     np.testing.assert_allclose(data["g.x"][1:], np.cumsum(H * u[:-1]), rtol=0, atol=1e-12)
     assert list(data["g.steps"]) == list(range(n + 1))
     assert list(data["g.no"][1:]) == [12 if tk >= 0.5 - 1e-9 else 0 for tk in t[:-1]]
+    bi = np.array([(tk / 0.2 - math.floor(tk / 0.2 + 1e-9)) >= 0.5 - 1e-9 for tk in t])
+    assert list(data["g.bi"]) == list(bi) and list(data["g.bo"][1:]) == list(~bi[:-1])
     # fmpy.simulate_fmu on the same FMU with the same inputs
     table = np.zeros(n + 1, dtype=[("time", float), ("u", float), ("ni", np.int32),
                                    ("bi", np.bool_)])
     table["time"], table["u"], table["ni"] = t, u, np.where(t >= 0.5 - 1e-9, 4, 0)
+    table["bi"] = bi
     ref = fmpy.simulate_fmu(str(gain3), start_time=0.0, stop_time=1.0, step_size=H,
                             output_interval=H, input=table, start_values={"k": 3.0},
-                            output=["y", "x", "no", "steps"])
+                            output=["y", "x", "no", "steps", "bo"])
     assert len(ref) == len(data)
-    for name in ("y", "x", "no", "steps"):
+    for name in ("y", "x", "no", "steps", "bo"):
         np.testing.assert_allclose(data[f"g.{name}"], ref[name], rtol=0, atol=1e-12)
     assert "label = hello" in result.log.read_text(encoding="utf-8")
 
@@ -91,9 +96,10 @@ def test_gain3_alone_agrees_with_fmpy_and_with_the_hand_computed_values(gain3, t
 def test_a_system_of_fmi2_and_fmi3_fmus(gain3, probe, tmp_path):
     data = {"fmus": {"p": {"path": str(probe), "parameters": {"gain": 2.0}},
                      "g": {"path": str(gain3)}},
-            "connections": ["p.y -> g.u", "p.ko -> g.ni"],
+            "connections": ["p.y -> g.u", "p.ko -> g.ni", "p.bo -> g.bi"],
             "stimuli": {"p.u": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0},
-                        "p.ki": {"type": "step", "time": 0.3, "after": 5}},
+                        "p.ki": {"type": "step", "time": 0.3, "after": 5},
+                        "p.bi": {"type": "step", "time": 0.4, "after": 1}},
             "experiment": {"stop": 1.0, "step": H}}
     for algorithm in ("gauss-seidel", "jacobi"):
         result = _both({**data, "algorithm": algorithm}, tmp_path, f"mixed_{algorithm}")
@@ -107,6 +113,9 @@ def test_a_system_of_fmi2_and_fmi3_fmus(gain3, probe, tmp_path):
         ki = np.where(t[:-1] >= 0.3 - 1e-9, 5, 0)
         got = ki if algorithm == "gauss-seidel" else np.r_[0, ki[:-1]]
         assert list(rows["g.no"][1:]) == list(6 * got)
+        pbi = t[:-1] >= 0.4 - 1e-9                 # g.bo = !g.bi = !p.bo = p.bi
+        seen_b = pbi if algorithm == "gauss-seidel" else np.r_[False, pbi[:-1]]
+        assert list(rows["g.bo"][1:]) == list(seen_b)
 
 
 def test_terminate_simulation_ends_the_run_as_a_requested_termination(gain3, tmp_path):
@@ -144,19 +153,17 @@ def test_a_discarded_fmi3_step_is_rolled_back_and_retried(gain3, tmp_path):
 
 def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, tmp_path):
     base = _alone(gain3)
-    with pytest.raises(UserError, match=r"g\.bo is a Boolean variable of an FMI 3\.0 FMU"):
-        scenario = scenario_from_dict({**base, "output": {"record": ["g.bo"]}},
+    with pytest.raises(UserError, match=r"g\.big is a Int64 variable of an FMI 3\.0 FMU"):
+        scenario = scenario_from_dict({**base, "output": {"record": ["g.big"]}},
                                       base_dir=tmp_path)
         run_scenario(scenario)
-    with pytest.raises(UserError, match=r"g\.bi is a Boolean variable of an FMI 3\.0 FMU"):
-        run_scenario(scenario_from_dict({**base, "stimuli": {**base["stimuli"], "g.bi": 1}},
-                                        base_dir=tmp_path))
-    # a Boolean start value is set (through fmi3SetBoolean): bo = !bi is not recorded, but
-    # the run goes through
+    # the default recording leaves it out; a Boolean start value is set (fmi3SetBoolean)
+    stimuli = {k: v for k, v in base["stimuli"].items() if k != "g.bi"}
     ok = run_scenario(scenario_from_dict(
-        {**base, "fmus": {"g": {"path": str(gain3), "start": {"bi": True}}},
+        {**base, "stimuli": stimuli, "fmus": {"g": {"path": str(gain3), "start": {"bi": True}}},
          "output": {"dir": str(tmp_path / "bi"), "plot": False}}, base_dir=tmp_path))
-    assert ok.ok and "g.bo" not in ok.data.dtype.names
+    assert ok.ok and "g.big" not in ok.data.dtype.names
+    assert not ok.data["g.bo"].any()        # bo = !bi with bi = true from the start
 
 
 def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):

@@ -3,7 +3,8 @@
  *   x' = u, explicit Euler per step: x(t+h) = x(t) + h*u   (Float64, no feedthrough)
  *   no = 3*ni                    (Int32 feedthrough)
  *   steps                        (Int32: fmi3DoStep calls that completed)
- *   bo = !bi                     (Boolean feedthrough: set as a start value only)
+ *   bo = !bi                     (Boolean feedthrough)
+ *   big                          (an Int64 output the master does not use: its get is a stub)
  *   label                        (String parameter, logged at exit of initialisation)
  * A step that would pass t_end ends there with terminateSimulation = true; a communication
  * point that does not match the FMU's time is an Error; a step from t >= discard_at longer

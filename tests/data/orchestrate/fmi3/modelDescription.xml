@@ -23,6 +23,7 @@
     <Boolean name="bo" valueReference="10" causality="output" variability="discrete"/>
     <Float64 name="discard_at" valueReference="11" causality="parameter" variability="fixed" start="1e300"/>
     <Float64 name="h_max" valueReference="13" causality="parameter" variability="fixed" start="1e300"/>
+    <Int64 name="big" valueReference="14" causality="output" variability="discrete"/>
     <String name="label" valueReference="12" causality="parameter" variability="fixed">
       <Start value="gain3"/>
     </String>
@@ -33,5 +34,6 @@
     <Output valueReference="6" dependencies="5"/>
     <Output valueReference="7" dependencies=""/>
     <Output valueReference="10" dependencies="9"/>
+    <Output valueReference="14" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>
