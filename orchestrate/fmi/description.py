@@ -100,6 +100,8 @@ class Capabilities:
     once_per_process: bool = False
     needs_execution_tool: bool = False
     provides_directional_derivative: bool = False
+    has_event_mode: bool = False                       # FMI 3.0 Co-Simulation
+    might_return_early: bool = False                   # FMI 3.0 mightReturnEarlyFromDoStep
 
 
 @dataclass(frozen=True)
@@ -223,7 +225,9 @@ def _capabilities(kind: Any, interface: str) -> Capabilities | None:
         can_get_and_set_state=bool(kind.canGetAndSetFMUstate),
         once_per_process=bool(kind.canBeInstantiatedOnlyOncePerProcess),
         needs_execution_tool=bool(kind.needsExecutionTool),
-        provides_directional_derivative=bool(kind.providesDirectionalDerivative))
+        provides_directional_derivative=bool(kind.providesDirectionalDerivative),
+        has_event_mode=bool(getattr(kind, "hasEventMode", False)),
+        might_return_early=bool(getattr(kind, "mightReturnEarlyFromDoStep", False)))
 
 
 def _default_experiment(md: Any) -> DefaultExperiment | None:

@@ -51,6 +51,27 @@ class RawCall(NamedTuple):
 
 
 @dataclass(frozen=True)
+class EventCalls:
+    """Event Mode of a co-simulation instance (FMI 3.0 with ``eventModeUsed``): the calls
+    the step loop makes after a step that needs event handling (``needed``, set by the step)
+    or that reached the next time event (``next_defined`` and ``next_time``, set by the
+    update): enter Event Mode, update the discrete states until ``again`` is false (their
+    output arguments: ``update_pointers``), back to Step Mode. ``terminate`` is set by an
+    update that ends the run."""
+
+    enter: RawCall
+    update: RawCall
+    leave: RawCall
+    update_pointers: tuple[ctypes.c_void_p, ...]
+    needed: ctypes.c_bool
+    again: ctypes.c_bool
+    terminate: ctypes.c_bool
+    next_defined: ctypes.c_bool
+    next_time: ctypes.c_double
+    reached: ctypes.c_double            # where the step ended (its lastSuccessfulTime)
+
+
+@dataclass(frozen=True)
 class RawCalls:
     """The instance's step-loop functions: get and set per type, and the step."""
 
@@ -103,6 +124,7 @@ class Instance(ABC):
     termination_said: str                  # a requested termination, in the FMI's words
     step_pointers: tuple[ctypes.c_void_p, ...] = ()   # the step's output arguments (3.0)
     terminate_flag: ctypes.c_bool | None = None       # set by a step that ends the run
+    events: EventCalls | None = None                  # Event Mode after steps (3.0)
 
     def __init__(self, model: FmuModel, name: str):
         self.model = model

@@ -3,9 +3,12 @@ FMUs, the logger callback, and the C names and C types of the step-loop function
 
 What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
 
-* ``fmi3InstantiateCoSimulation`` with ``eventModeUsed = false`` (an FMU with event mode then
-  handles its events inside ``fmi3DoStep``) and ``earlyReturnAllowed = false`` (an FMU that
-  might return early from a step must not), no intermediate update; the instance
+* ``fmi3InstantiateCoSimulation`` with ``eventModeUsed`` when the FMU has event mode (then
+  ``Instance.events``: after exit of initialisation, and after a step that needs it or that
+  reached ``nextEventTime``, Event Mode, ``fmi3UpdateDiscreteStates`` until no update is
+  needed, Step Mode; the step loops emit the same, orchestrate.run.algorithms) and
+  ``earlyReturnAllowed = false`` (an FMU that might return early from a step must not), no
+  intermediate update; the instance
   environment tells the instances apart in the logger callback (fmpy's
   ``FMU3Slave.instantiate`` passes none, so the call is made here).
 * The tolerance, start and stop time go to ``fmi3EnterInitializationMode`` (there is no
@@ -37,6 +40,7 @@ from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.fmi.instance import (
     C_TRUE,
     LOG_TARGETS,
+    EventCalls,
     Instance,
     RawCall,
     RawCalls,
@@ -45,6 +49,7 @@ from orchestrate.fmi.instance import (
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, SlaveState, Status
 
 _C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean"}
+EVENT_TIME_TOL = 1e-9     # as orchestrate.run.algorithms.EVENT_TIME_TOL
 MOVED = (REAL, INTEGER, BOOLEAN)
 
 VERSION = Version(
@@ -52,7 +57,9 @@ VERSION = Version(
     c_types={"fmi3SetFloat64": "fmi3SetFloat64TYPE", "fmi3SetInt32": "fmi3SetInt32TYPE",
              "fmi3GetFloat64": "fmi3GetFloat64TYPE", "fmi3GetInt32": "fmi3GetInt32TYPE",
              "fmi3SetBoolean": "fmi3SetBooleanTYPE", "fmi3GetBoolean": "fmi3GetBooleanTYPE",
-             "fmi3DoStep": "fmi3DoStepTYPE"},
+             "fmi3DoStep": "fmi3DoStepTYPE", "fmi3EnterEventMode": "fmi3ModeTYPE",
+             "fmi3EnterStepMode": "fmi3ModeTYPE",
+             "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE"},
     c_typedefs={   # fmi3FunctionTypes.h, spelt with plain C types (fmi3Boolean is bool)
         "fmi3SetFloat64TYPE": "typedef int (*fmi3SetFloat64TYPE)(void *, const unsigned int *, "
                               "size_t, const double *, size_t);",
@@ -67,7 +74,11 @@ VERSION = Version(
         "fmi3GetBooleanTYPE": "typedef int (*fmi3GetBooleanTYPE)(void *, const unsigned int *, "
                               "size_t, _Bool *, size_t);",
         "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
-                          "_Bool *, _Bool *, _Bool *, double *);"},
+                          "_Bool *, _Bool *, _Bool *, double *);",
+        "fmi3ModeTYPE": "typedef int (*fmi3ModeTYPE)(void *);",
+        "fmi3UpdateDiscreteStatesTYPE": "typedef int (*fmi3UpdateDiscreteStatesTYPE)(void *, "
+                                        "_Bool *, _Bool *, _Bool *, _Bool *, _Bool *, "
+                                        "double *);"},
     values_counted=True, boolean_bytes=True)
 
 _NAMES = {"GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState",
@@ -85,6 +96,10 @@ def _raw(dll: ctypes.CDLL, name: str) -> RawCall:
     function.restype = ctypes.c_int
     function.argtypes = None  # type: ignore[assignment]  # ctypes: no conversion at all
     return RawCall(name, function)
+
+
+def _pointers(*values: ctypes.c_bool | ctypes.c_double) -> tuple[ctypes.c_void_p, ...]:
+    return tuple(ctypes.c_void_p(ctypes.addressof(v)) for v in values)
 
 
 def _load(model: FmuModel, unzip_dir: Path, name: str) -> FMU3Slave:
@@ -121,9 +136,11 @@ class Slave(Instance):
         self.fmu = _load(model, unzip_dir, name)
         resources = str(unzip_dir / "resources") + "/"
         required = (ctypes.c_uint * 0)()
+        caps = model.co_simulation
+        self.event_mode = caps is not None and caps.has_event_mode
         component = self.fmu.fmi3InstantiateCoSimulation(
             name.encode("utf-8"), model.guid.encode("utf-8"), resources.encode("utf-8"),
-            False, True, False, False, required, 0, ctypes.c_void_p(self.env),
+            False, True, self.event_mode, False, required, 0, ctypes.c_void_p(self.env),
             self._logger, self._intermediate)
         if not component:
             self.fmu.freeLibrary()
@@ -142,8 +159,17 @@ class Slave(Instance):
         self.terminate_flag = ctypes.c_bool(False)
         self._early = ctypes.c_bool(False)
         self._last = ctypes.c_double(0.0)
-        self.step_pointers = tuple(ctypes.c_void_p(ctypes.addressof(x)) for x in (
-            self._event, self.terminate_flag, self._early, self._last))
+        self.step_pointers = _pointers(self._event, self.terminate_flag, self._early, self._last)
+        if self.event_mode:
+            again, stop, nominals, values, defined = (ctypes.c_bool(False) for _ in range(5))
+            next_time = ctypes.c_double(0.0)
+            self.events = EventCalls(
+                enter=_raw(dll, "fmi3EnterEventMode"),
+                update=_raw(dll, "fmi3UpdateDiscreteStates"),
+                leave=_raw(dll, "fmi3EnterStepMode"),
+                update_pointers=_pointers(again, stop, nominals, values, defined, next_time),
+                needed=self._event, again=again, terminate=stop, next_defined=defined,
+                next_time=next_time, reached=self._last)
         self._experiment: tuple[float | None, float, float] = (None, 0.0, 0.0)
 
     def call_name(self, function: str) -> str:
@@ -164,10 +190,35 @@ class Slave(Instance):
             *self.step_pointers), t)
         if self.terminate_flag.value:
             raise self.failure("fmi3DoStep", Status.DISCARD, t)
+        ev = self.events
+        if ev is not None:   # as the step loop does (orchestrate.run.algorithms._events)
+            reached = ev.reached.value
+            if ev.needed.value or (ev.next_defined.value and reached + EVENT_TIME_TOL * (
+                    1.0 + abs(reached)) >= ev.next_time.value):
+                self._event_iteration(t, enter=True)
+
+    def _event_iteration(self, t: float, enter: bool) -> None:
+        """Event Mode (entered unless the instance is in it already): discrete states
+        updated until none needs it again; then Step Mode."""
+        ev = self.events
+        assert ev is not None
+        if enter:
+            self.check(ev.enter.name, ev.enter.function(self.component), t)
+        while True:
+            self.check(ev.update.name, ev.update.function(self.component,
+                                                          *ev.update_pointers), t)
+            if not ev.again.value:
+                break
+        if ev.terminate.value:
+            self.terminate_flag.value = True
+            raise self.failure("fmi3DoStep", Status.DISCARD, t)
+        self.check(ev.leave.name, ev.leave.function(self.component), t)
 
     def terminated(self) -> bool:
-        """Did the last fmi3DoStep set terminateSimulation?"""
-        return bool(self.terminate_flag.value)
+        """Did the last fmi3DoStep, or the event iteration after it, set
+        terminateSimulation?"""
+        return bool(self.terminate_flag.value
+                    or (self.events is not None and self.events.terminate.value))
 
     def last_successful_time(self) -> float | None:
         """The lastSuccessfulTime of the last fmi3DoStep."""
@@ -235,9 +286,13 @@ class Slave(Instance):
         self.state = SlaveState.INITIALIZATION
 
     def exit_initialization(self, time: float) -> None:
+        """Initialised; with event mode the instance is then in Event Mode: the discrete
+        states are updated and Step Mode entered."""
         self.call("fmi3ExitInitializationMode", time,
                   lambda: self.fmu.fmi3ExitInitializationMode(self.fmu.component))
         self.state = SlaveState.STEPPING
+        if self.events is not None:
+            self._event_iteration(time, enter=False)
 
     def terminate(self, time: float) -> None:
         if self.state in (SlaveState.STEPPING, SlaveState.DISCARDED):
@@ -252,6 +307,9 @@ class Slave(Instance):
                              "the instance returned Fatal before; it cannot be reset")
         self.call("fmi3Reset", 0.0, lambda: self.fmu.fmi3Reset(self.fmu.component))
         self.terminate_flag.value = False
+        if self.events is not None:
+            self.events.terminate.value = False
+            self.events.next_defined.value = False
         self.state = SlaveState.INSTANTIATED
 
     def free(self) -> None:

@@ -79,6 +79,32 @@ def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     if slave.terminate_flag is not None:   # the step asked to end the run (FMI 3.0)
         w.stop_if(indent, i, do_step.name, f"term{i}", slave.terminate_flag,
                   int(Status.DISCARD))
+    if slave.events is not None:
+        _events(w, inst, comp, indent)
+
+
+EVENT_TIME_TOL = 1e-9     # a step ending this close before the next time event reaches it
+
+
+def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
+    """Event Mode after the step, when the step needs it or reached the next time event:
+    enter it, update the discrete states until no update is needed again, back to Step
+    Mode; an update that ends the simulation stops the run as the step's termination."""
+    i, slave = inst.index, inst.slave
+    ev = slave.events
+    assert ev is not None
+    reached = w.value(f"er{i}", ev.reached)
+    due = w.all_of(w.value(f"ed{i}", ev.next_defined),
+                   f"{reached} + {EVENT_TIME_TOL!r} * (1.0 + {w.absolute(reached)}) >= "
+                   f"{w.value(f'et{i}', ev.next_time)}")
+    inner = w.when(indent, w.any_of(w.value(f"en{i}", ev.needed), due))
+    w.checked_call(inner, i, ev.enter.name, w.bind(f"eenter{i}", ev.enter.function), [comp])
+    again = w.repeat(inner)
+    w.checked_call(again, i, ev.update.name, w.bind(f"eupdate{i}", ev.update.function),
+                   [comp, *(w.bind(f"eu{i}_{j}", p) for j, p in enumerate(ev.update_pointers))])
+    w.until_not(again, w.value(f"ea{i}", ev.again))
+    w.stop_if(inner, i, slave.raw.do_step.name, f"eterm{i}", ev.terminate, int(Status.DISCARD))
+    w.checked_call(inner, i, ev.leave.name, w.bind(f"eleave{i}", ev.leave.function), [comp])
 
 
 def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:

@@ -43,6 +43,7 @@ _FRAME = """\
    returns Discard, Error or Fatal (the function returns 1), info[1] says which call
    (FAIL(n): the n-th call site) and info[2] the status. warn[n]: the Warnings call site n
    returned. */
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 

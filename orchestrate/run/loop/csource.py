@@ -170,6 +170,36 @@ class CLoopWriter:
         self.add(indent, f"if (*{flag_name}) {{ s = {status}; FAIL({site}); }}")
         a.sites.append((index, name))
 
+    def value(self, name: str, obj: object) -> str:
+        """The value of a ctypes scalar (c_bool, c_double) the FMU writes through a pointer
+        argument, as an expression."""
+        a = self.args
+        if name not in a.names:
+            c_type = "_Bool" if isinstance(obj, ctypes.c_bool) else "double"
+            a.objects[name] = obj
+            a.keep.append(obj)
+            a.declare(f"const {c_type} *const {name} = (const {c_type} *)ptr[{len(a.pointers)}];")
+            a.pointers.append(ctypes.addressof(obj))  # type: ignore[arg-type]
+            a.names[name] = name
+        return f"(*{name})"
+
+    def repeat(self, indent: int) -> int:
+        """What follows at indent + 1 runs again and again, until ``until_not`` stops it."""
+        self.lines.append((indent, "for (;;) {", True))
+        return indent + 1
+
+    def until_not(self, indent: int, condition: str) -> None:
+        """Inside ``repeat``: leave the repetition when condition is false."""
+        self.add(indent, f"if (!({condition})) break;")
+
+    @staticmethod
+    def all_of(*conditions: str) -> str:
+        return " && ".join(f"({c})" for c in conditions)
+
+    @staticmethod
+    def absolute(x: str) -> str:
+        return f"fabs({x})"
+
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""
         self.lines.append((indent, f"if ({condition}) {{", True))

@@ -154,6 +154,29 @@ class LoopWriter:
         self.add(indent, f"if {flag_name}.value:")
         self.add(indent + 1, f"raise StepFailed({index}, {name!r}, {status}, k)")
 
+    def value(self, name: str, obj: object) -> str:
+        """The value of a ctypes scalar (c_bool, c_double) the FMU writes through a pointer
+        argument, as an expression."""
+        return f"{self.bind(name, obj)}.value"
+
+    def repeat(self, indent: int) -> int:
+        """What follows at indent + 1 runs again and again, until ``until_not`` stops it."""
+        self.add(indent, "while True:")
+        return indent + 1
+
+    def until_not(self, indent: int, condition: str) -> None:
+        """Inside ``repeat``: leave the repetition when condition is false."""
+        self.add(indent, f"if not ({condition}):")
+        self.add(indent + 1, "break")
+
+    @staticmethod
+    def all_of(*conditions: str) -> str:
+        return " and ".join(f"({c})" for c in conditions)
+
+    @staticmethod
+    def absolute(x: str) -> str:
+        return f"abs({x})"
+
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""
         self.add(indent, f"if {condition}:")

@@ -96,34 +96,37 @@ def fmi3_stubs(source: str, function_types: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def build_fmi3(folder: Path) -> Path:
-    """Compile tests/data/orchestrate/fmi3/gain3.c (and stubs for the rest of the FMI 3.0
-    API) into folder/Gain3.fmu, an FMI 3.0 Co-Simulation FMU (once a session)."""
-    if "gain3" in _BUILT and _BUILT["gain3"].is_file():
-        return _BUILT["gain3"]
+def build_fmi3(folder: Path, model: str = "Gain3") -> Path:
+    """Compile tests/data/orchestrate/fmi3/<model>.c (lower case; and stubs for the rest of
+    the FMI 3.0 API) into folder/<model>.fmu, an FMI 3.0 Co-Simulation FMU (once a session):
+    Gain3 (scalars, termination, Discard) or Events3 (event mode)."""
+    key = model.lower()
+    if key in _BUILT and _BUILT[key].is_file():
+        return _BUILT[key]
     import fmpy
     from fmpy import platform_tuple, sharedLibraryExtension
 
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
-        pytest.skip("no C compiler for the test-only FMI 3.0 FMU")
+        pytest.skip("no C compiler for the test-only FMI 3.0 FMUs")
     headers = Path(fmpy.__file__).parent / "c-code"
-    staging = folder / "gain3_staging"
+    staging = folder / f"{key}_staging"
     staging.mkdir(parents=True, exist_ok=True)
-    source = (FMI3_SRC / "gain3.c").read_text(encoding="utf-8")
-    stubs = staging / "gain3_stubs.c"
+    source = (FMI3_SRC / f"{key}.c").read_text(encoding="utf-8")
+    stubs = staging / f"{key}_stubs.c"
     stubs.write_text(fmi3_stubs(source, (headers / "fmi3FunctionTypes.h").read_text()),
                      encoding="utf-8")
-    lib = staging / "binaries" / platform_tuple / f"Gain3{sharedLibraryExtension}"
+    lib = staging / "binaries" / platform_tuple / f"{model}{sharedLibraryExtension}"
     lib.parent.mkdir(parents=True, exist_ok=True)
     subprocess.run([cc, "-std=c99", "-O1", "-fPIC", "-shared", "-Wall", f"-I{headers}",
-                    str(FMI3_SRC / "gain3.c"), str(stubs), "-o", str(lib), "-lm"],
+                    str(FMI3_SRC / f"{key}.c"), str(stubs), "-o", str(lib), "-lm"],
                    check=True, capture_output=True, text=True)
-    shutil.copyfile(FMI3_SRC / "modelDescription.xml", staging / "modelDescription.xml")
-    fmu = folder / "Gain3.fmu"
+    description = FMI3_SRC / ("modelDescription.xml" if model == "Gain3" else f"{key}.xml")
+    shutil.copyfile(description, staging / "modelDescription.xml")
+    fmu = folder / f"{model}.fmu"
     with zipfile.ZipFile(fmu, "w") as zf:
         for path in sorted(staging.rglob("*")):
             if path.is_file() and path.suffix != ".c":
                 zf.write(path, path.relative_to(staging).as_posix())
-    _BUILT["gain3"] = fmu
+    _BUILT[key] = fmu
     return fmu

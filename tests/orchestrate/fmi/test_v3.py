@@ -183,3 +183,53 @@ def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
             zout.writestr(name, content)
     with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
         read_model(clocked)
+
+
+# ---- event mode ----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def events3(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("events3"), "Events3")
+
+
+def _events(events3: Path, **parameters: object) -> dict:
+    return {"fmus": {"e": {"path": str(events3), "parameters": parameters}},
+            "stimuli": {"e.u": 1.0}, "experiment": {"stop": 1.0, "step": H}}
+
+
+def test_event_mode_time_and_state_events_by_hand_and_against_fmpy(events3, tmp_path):
+    by_next_time = read_csv(_both(_events(events3), tmp_path, "events").csv)
+    signalled = read_csv(_both(_events(events3, signal_time=True), tmp_path, "signal").csv)
+    for name in ("e.x", "e.n", "e.m", "e.level", "e.q"):
+        # a time event found by nextEventTime is handled as one the step signals
+        np.testing.assert_array_equal(by_next_time[name], signalled[name])
+    t, x = by_next_time["time"], by_next_time["e.x"]
+    # by hand: x = t (u = 1); a time event every 0.25 s; a state event at x = 0.5, 1.0
+    # (level then 1.0, 1.5); one update per event iteration, two when a state event is
+    # in it, one at the end of the initialisation
+    np.testing.assert_allclose(x, t, rtol=0, atol=1e-12)
+    n = np.floor(t / 0.25 + 1e-6).astype(int)
+    m = np.floor(t / 0.5 + 1e-6).astype(int)
+    assert list(by_next_time["e.n"]) == list(n) and list(by_next_time["e.m"]) == list(m)
+    assert list(by_next_time["e.level"]) == list(0.5 + 0.5 * m)
+    assert list(by_next_time["e.q"]) == list(1 + n + m)
+    # fmpy.simulate_fmu with event mode (it samples before and after each event: the last
+    # sample at each time is the one after)
+    table = np.zeros(2, dtype=[("time", float), ("u", float)])
+    table["time"], table["u"] = (0.0, 1.0), 1.0
+    ref = fmpy.simulate_fmu(str(events3), stop_time=1.0, step_size=H, output_interval=H,
+                            start_values={"signal_time": True}, use_event_mode=True,
+                            input=table, output=["x", "n", "m", "level", "q"])
+    last = {round(float(r["time"]), 9): r for r in ref}
+    assert len(last) == len(t)
+    for name in ("x", "n", "m", "level", "q"):
+        expected = [last[round(float(tk), 9)][name] for tk in t]
+        np.testing.assert_allclose(signalled[f"e.{name}"], expected, rtol=0, atol=1e-12)
+
+
+def test_an_update_that_terminates_ends_the_run_at_the_step(events3, tmp_path):
+    result = _both(_events(events3, max_m=1), tmp_path, "stop")
+    assert result.status == "terminated" and result.termination is not None
+    assert result.termination.time == pytest.approx(0.49)   # the step that reached x = 0.5
+    assert read_csv(result.csv)["time"][-1] == pytest.approx(0.49)
