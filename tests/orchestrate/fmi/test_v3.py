@@ -6,7 +6,6 @@ values; requested termination (terminateSimulation), Discard and its retry; what
 from __future__ import annotations
 
 import math
-import shutil
 import zipfile
 from pathlib import Path
 
@@ -169,20 +168,38 @@ def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, 
 def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
     with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
         interface(read_model(gain3, cosimulation=False))
-    clocked = tmp_path / "Clocked.fmu"
-    shutil.copyfile(gain3, clocked)
-    with zipfile.ZipFile(gain3) as zin:
-        md = zin.read("modelDescription.xml").decode()
-        files = {n: zin.read(n) for n in zin.namelist()}
-    files["modelDescription.xml"] = md.replace(
-        "</ModelVariables>", '<Clock name="tick" valueReference="20" causality="input" '
-        'variability="discrete" intervalVariability="constant" intervalDecimal="0.1"/>'
-        "</ModelVariables>").encode()
-    with zipfile.ZipFile(clocked, "w") as zout:
-        for name, content in files.items():
-            zout.writestr(name, content)
+    clocked = _edited(gain3, tmp_path / "Clocked.fmu", "</ModelVariables>",
+                      '<Clock name="tick" valueReference="20" causality="input" '
+                      'variability="discrete" intervalVariability="constant" '
+                      'intervalDecimal="0.1"/></ModelVariables>')
     with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
         read_model(clocked)
+
+
+def _edited(fmu: Path, target: Path, old: str, new: str) -> Path:
+    """A copy of fmu whose modelDescription.xml has old replaced by new."""
+    with zipfile.ZipFile(fmu) as zin:
+        files = {n: zin.read(n) for n in zin.namelist()}
+    text = files["modelDescription.xml"].decode()
+    assert old in text
+    files["modelDescription.xml"] = text.replace(old, new, 1).encode()
+    with zipfile.ZipFile(target, "w") as zout:
+        for name, content in files.items():
+            zout.writestr(name, content)
+    return target
+
+
+def test_early_return_is_declined_at_instantiation(gain3, tmp_path):
+    """Gain3 refuses to be instantiated with earlyReturnAllowed (as an FMU that relies on
+    early return might): declaring mightReturnEarlyFromDoStep does not make the master ask
+    for it, and every step ends at t_k+1."""
+    early = _edited(gain3, tmp_path / "Early.fmu", 'canGetAndSetFMUState="true"',
+                    'canGetAndSetFMUState="true" mightReturnEarlyFromDoStep="true"')
+    model = read_model(early)
+    assert model.co_simulation is not None and model.co_simulation.might_return_early
+    plain = read_csv(_both(_alone(gain3), tmp_path, "plain").csv)
+    declined = read_csv(_both(_alone(early), tmp_path, "early").csv)
+    np.testing.assert_array_equal(declined, plain)
 
 
 # ---- event mode ----------------------------------------------------------------------------
