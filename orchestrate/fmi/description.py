@@ -22,10 +22,17 @@ from orchestrate.fmi.names import BOOLEAN, ENUMERATION, INTEGER, REAL, STRING
 VERSIONS = ("2.0", "3.0")
 """The FMI versions a version module serves (orchestrate.fmi.v2, orchestrate.fmi.v3)."""
 
-# FMI 3.0 type -> the master's type: Float64, Int32 and Boolean travel as Real, Integer and
-# Boolean (a Boolean on the Integer bus, converted at its get and set); the other
-# types keep their FMI 3.0 names (settable or not, never moved by the master yet)
-_TYPES_3 = {"Float64": REAL, "Int32": INTEGER, "Boolean": BOOLEAN, "String": STRING}
+# FMI 3.0 type -> the master's type: Float64 and Float32 travel as Real, Int32, Int8, UInt8,
+# Int16 and UInt16 as Integer, Boolean as Boolean (the narrower ones and Boolean converted at
+# their get and set, Variable.fmi_type); UInt32, Int64, UInt64, Enumeration (Int64), Binary
+# keep their FMI 3.0 names and are not used (a value of them may not fit the Integer bus)
+_TYPES_3 = {"Float64": REAL, "Float32": REAL, "Int32": INTEGER, "Int8": INTEGER,
+            "UInt8": INTEGER, "Int16": INTEGER, "UInt16": INTEGER, "Boolean": BOOLEAN,
+            "String": STRING}
+_DEFAULT_3 = {REAL: "Float64", INTEGER: "Int32"}
+INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
+              "UInt16": (0, 65535), "Int32": (-2**31, 2**31 - 1)}
+FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
 MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
 SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING})
@@ -53,6 +60,7 @@ class Variable:
     start: str | None
     unit: str | None
     description: str | None
+    fmi_type: str | None = None   # FMI 3.0 Float32, Int8, UInt8, Int16, UInt16 (else None)
 
     @property
     def settable_before_init(self) -> bool:
@@ -154,9 +162,10 @@ class FmuModel:
                     "does not record, connect or set arrays yet")
         if var.type == STRING:
             return "a String variable; String variables are never recorded or connected"
+        moved = (", ".join(sorted(self.moved)) if self.fmi_version == "2.0"
+                 else "Float64, Float32, Int32, Int8, UInt8, Int16, UInt16 and Boolean")
         return (f"a {var.type} variable of an FMI {self.fmi_version} FMU; orchestrate records, "
-                f"connects and stimulates {', '.join(sorted(self.moved))} variables of "
-                f"FMI {self.fmi_version} FMUs")
+                f"connects and stimulates {moved} variables of FMI {self.fmi_version} FMUs")
 
     def settable(self, var: Variable) -> bool:
         """May the scenario set var as a parameter or start value?"""
@@ -168,6 +177,29 @@ class FmuModel:
     def feedthrough_inputs(self) -> set[str]:
         """Inputs some output depends on directly."""
         return {name for deps in self.depends.values() for name in deps}
+
+
+def holds(target: Variable, source: Variable) -> bool:
+    """Can target hold every value of source (a connection loses nothing)? The types are
+    equal (Real, Integer, Boolean); Float32 holds no Float64, a narrower integer type not
+    every value of a wider one."""
+    if source.type != target.type:
+        return False
+    a, b = source.fmi_type, target.fmi_type
+    if source.type == REAL:
+        return b is None or a == b
+    if source.type == INTEGER:
+        lo, hi = INT_RANGES[a or "Int32"]
+        lo2, hi2 = INT_RANGES[b or "Int32"]
+        return lo2 <= lo and hi <= hi2
+    return True
+
+
+def _fmi_type(mv: object, version: str) -> str | None:
+    kind = str(getattr(mv, "type", ""))
+    if version == "2.0" or kind not in _TYPES_3 or _DEFAULT_3.get(_TYPES_3[kind]) == kind:
+        return None
+    return kind if _TYPES_3[kind] in (REAL, INTEGER) else None
 
 
 def _type_name(mv: object, version: str) -> str:
@@ -195,10 +227,11 @@ def _number(text: object) -> float | None:
 
 
 def _declared(md: Any) -> dict[str, Declared]:
-    """Name -> declared type, range and Enumeration items of every variable."""
+    """Name -> declared type, range and Enumeration items of every variable (FMI 3.0 Int8 ...
+    UInt16 and Float32: the type's own range where none is declared)."""
     out: dict[str, Declared] = {}
     for mv in md.modelVariables:
-        kind = str(mv.type)
+        kind = fmi_type = str(mv.type)
         if md.fmiVersion != "2.0" and kind != ENUMERATION:
             kind = _TYPES_3.get(kind, kind)
         dtype = getattr(mv, "declaredType", None)
@@ -207,6 +240,12 @@ def _declared(md: Any) -> dict[str, Declared]:
         if dtype is not None:
             lo = _number(getattr(dtype, "min", None)) if lo is None else lo
             hi = _number(getattr(dtype, "max", None)) if hi is None else hi
+        if md.fmiVersion != "2.0" and fmi_type in INT_RANGES:
+            lo = float(INT_RANGES[fmi_type][0]) if lo is None else lo
+            hi = float(INT_RANGES[fmi_type][1]) if hi is None else hi
+        elif md.fmiVersion != "2.0" and fmi_type == "Float32":
+            lo = -FLOAT32_MAX if lo is None else lo
+            hi = FLOAT32_MAX if hi is None else hi
         items: tuple[tuple[str, int], ...] = ()
         if kind == ENUMERATION and dtype is not None:
             items = tuple((str(item.name), int(item.value)) for item in dtype.items)
@@ -303,7 +342,8 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
             name=mv.name, vr=int(mv.valueReference), type=_type_name(mv, md.fmiVersion),
             causality=str(mv.causality), variability=str(mv.variability),
             initial=mv.initial, start=None if mv.start is None else str(mv.start),
-            unit=_unit(mv), description=mv.description)
+            unit=_unit(mv), description=mv.description,
+            fmi_type=_fmi_type(mv, md.fmiVersion))
     inputs = tuple(v.name for v in variables.values() if v.causality == "input")
     depends: dict[str, tuple[str, ...]] = {v.name: inputs for v in variables.values()
                                            if v.causality == "output"}

@@ -48,7 +48,7 @@ def describe(path: Path) -> str:
         if v.causality == "output":
             deps = model.depends.get(v.name, ())
             note += f" [depends on {', '.join(deps)}]" if deps else ""
-        rows.append((v.name, v.causality, v.variability, v.type, v.unit or "",
+        rows.append((v.name, v.causality, v.variability, v.fmi_type or v.type, v.unit or "",
                      v.start if v.start is not None else "", note))
     widths = [max(len(r[i]) for r in rows) for i in range(6)]
     for r in rows:

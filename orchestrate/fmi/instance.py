@@ -15,7 +15,7 @@ import logging
 from abc import ABC, abstractmethod
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from orchestrate.fmi.description import FmuModel, Variable
@@ -39,7 +39,9 @@ class Version:
     c_types: dict[str, str]
     c_typedefs: dict[str, str]
     values_counted: bool = False           # get and set also take the number of values
-    boolean_bytes: bool = False            # Booleans are C bool (1 byte), not int
+    scratch_types: dict[str, type] = field(default_factory=dict)
+    """Call group (a type, or an FMI 3.0 fmi_type) -> the ctypes element type its values
+    have in C when that is not the bus's (double, int): they go through an array of it."""
 
 
 class RawCall(NamedTuple):

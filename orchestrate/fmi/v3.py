@@ -16,13 +16,15 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   Mode.
 * In the step loop, as for FMI 2.0, the C functions of the library fmpy loaded
   (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
-  ``fmi3GetInt32``, ``fmi3GetBoolean`` and the sets (each also takes the number of values:
-  ``Version.values_counted``; a Boolean is a C bool, so the plan converts it through a bool
-  array at each get and set: ``Version.boolean_bytes``) and ``fmi3DoStep`` with its four
+  ``fmi3GetInt32``, ``fmi3GetBoolean``, ``fmi3GetFloat32``, ``fmi3GetInt8`` ... and the sets
+  (each also takes the number of values: ``Version.values_counted``; a Boolean, Float32, Int8,
+  UInt8, Int16 or UInt16 goes through an array of its C type next to the bus:
+  ``Version.scratch_types``) and ``fmi3DoStep`` with its four
   output arguments (``Instance.step_pointers``). A step that sets ``terminateSimulation``
   ends the run as a requested termination does (``terminate_flag``).
-* Float64, Int32 and Boolean variables are recorded, connected and stimulated; String
-  variables set as parameters and start values; the other types of FMI 3.0 are not used.
+* Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16 (as Integer) and Boolean
+  variables are recorded, connected and stimulated; String variables set as parameters and
+  start values; UInt32, Int64, UInt64, Enumeration, Binary are not used.
 """
 
 from __future__ import annotations
@@ -48,38 +50,50 @@ from orchestrate.fmi.instance import (
 )
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, SlaveState, Status
 
-_C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean"}
+_C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean", "Float32": "Float32",
+            "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16", "UInt16": "UInt16"}
+# the C element type of each group whose C values are not the bus's (double, int)
+_SCRATCH: dict[str, type] = {BOOLEAN: ctypes.c_bool, "Float32": ctypes.c_float,
+                             "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
+                             "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16}
+_C_ELEMENT = {"Float64": "double", "Int32": "int", "Boolean": "_Bool", "Float32": "float",
+              "Int8": "signed char", "UInt8": "unsigned char", "Int16": "short",
+              "UInt16": "unsigned short"}
+
+
+def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
+    """The C names of the step loop's get and set functions -> their pointer types, and
+    those types' typedefs (fmi3FunctionTypes.h, spelt with plain C types)."""
+    types: dict[str, str] = {}
+    defs: dict[str, str] = {}
+    for name, element in _C_ELEMENT.items():
+        for verb, const in (("Get", ""), ("Set", "const ")):
+            function = f"fmi3{verb}{name}"
+            types[function] = f"{function}TYPE"
+            defs[f"{function}TYPE"] = (f"typedef int (*{function}TYPE)(void *, const unsigned "
+                                       f"int *, size_t, {const}{element} *, size_t);")
+    return types, defs
+
+
+_GET_SET_TYPES, _GET_SET_DEFS = _typedefs()
 EVENT_TIME_TOL = 1e-9     # as orchestrate.run.algorithms.EVENT_TIME_TOL
-MOVED = (REAL, INTEGER, BOOLEAN)
+MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16")
 
 VERSION = Version(
     name="3.0",
-    c_types={"fmi3SetFloat64": "fmi3SetFloat64TYPE", "fmi3SetInt32": "fmi3SetInt32TYPE",
-             "fmi3GetFloat64": "fmi3GetFloat64TYPE", "fmi3GetInt32": "fmi3GetInt32TYPE",
-             "fmi3SetBoolean": "fmi3SetBooleanTYPE", "fmi3GetBoolean": "fmi3GetBooleanTYPE",
-             "fmi3DoStep": "fmi3DoStepTYPE", "fmi3EnterEventMode": "fmi3ModeTYPE",
-             "fmi3EnterStepMode": "fmi3ModeTYPE",
+    c_types={**_GET_SET_TYPES, "fmi3DoStep": "fmi3DoStepTYPE",
+             "fmi3EnterEventMode": "fmi3ModeTYPE", "fmi3EnterStepMode": "fmi3ModeTYPE",
              "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE"},
-    c_typedefs={   # fmi3FunctionTypes.h, spelt with plain C types (fmi3Boolean is bool)
-        "fmi3SetFloat64TYPE": "typedef int (*fmi3SetFloat64TYPE)(void *, const unsigned int *, "
-                              "size_t, const double *, size_t);",
-        "fmi3SetInt32TYPE": "typedef int (*fmi3SetInt32TYPE)(void *, const unsigned int *, "
-                            "size_t, const int *, size_t);",
-        "fmi3GetFloat64TYPE": "typedef int (*fmi3GetFloat64TYPE)(void *, const unsigned int *, "
-                              "size_t, double *, size_t);",
-        "fmi3GetInt32TYPE": "typedef int (*fmi3GetInt32TYPE)(void *, const unsigned int *, "
-                            "size_t, int *, size_t);",
-        "fmi3SetBooleanTYPE": "typedef int (*fmi3SetBooleanTYPE)(void *, const unsigned int *, "
-                              "size_t, const _Bool *, size_t);",
-        "fmi3GetBooleanTYPE": "typedef int (*fmi3GetBooleanTYPE)(void *, const unsigned int *, "
-                              "size_t, _Bool *, size_t);",
+    c_typedefs={
+        **_GET_SET_DEFS,
         "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
                           "_Bool *, _Bool *, _Bool *, double *);",
         "fmi3ModeTYPE": "typedef int (*fmi3ModeTYPE)(void *);",
         "fmi3UpdateDiscreteStatesTYPE": "typedef int (*fmi3UpdateDiscreteStatesTYPE)(void *, "
                                         "_Bool *, _Bool *, _Bool *, _Bool *, _Bool *, "
                                         "double *);"},
-    values_counted=True, boolean_bytes=True)
+    values_counted=True, scratch_types=_SCRATCH)
+
 
 _NAMES = {"GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState",
           "FreeFMUstate": "FreeFMUState", "GetReal": "GetFloat64", "SetReal": "SetFloat64",
@@ -96,6 +110,14 @@ def _raw(dll: ctypes.CDLL, name: str) -> RawCall:
     function.restype = ctypes.c_int
     function.argtypes = None  # type: ignore[assignment]  # ctypes: no conversion at all
     return RawCall(name, function)
+
+
+def _c_value(kind: str, value: object) -> float | int | bool:
+    if kind in (REAL, "Float32"):
+        return float(value)  # type: ignore[arg-type]
+    if kind == BOOLEAN:
+        return bool(value)
+    return int(value)  # type: ignore[call-overload]
 
 
 def _pointers(*values: ctypes.c_bool | ctypes.c_double) -> tuple[ctypes.c_void_p, ...]:
@@ -248,30 +270,22 @@ class Slave(Instance):
         self._experiment = (tolerance, start, stop)
 
     def set_values(self, values: Sequence[tuple[Variable, object]], time: float) -> None:
-        """Parameters and start values: Float64 and Int32 through the raw calls, Boolean and
-        String through fmpy; one call per type."""
+        """Parameters and start values: one call per group, through the raw calls (String
+        through fmpy)."""
         by_type: dict[str, list[tuple[int, object]]] = {}
         for var, value in values:
-            by_type.setdefault(var.type, []).append((var.vr, value))
+            by_type.setdefault(var.fmi_type or var.type, []).append((var.vr, value))
         fmu, c = self.fmu, self.fmu.component
-        for kind in (REAL, INTEGER):
+        for kind in MOVED:   # one call per group, through the raw calls (statuses seen)
             pairs = by_type.get(kind)
             if pairs:
                 n = len(pairs)
                 vrs = (ctypes.c_uint * n)(*(vr for vr, _ in pairs))
-                vals: ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int] = (
-                    (ctypes.c_double * n)(*(float(v) for _, v in pairs))  # type: ignore[arg-type]
-                    if kind == REAL else
-                    (ctypes.c_int * n)(*(int(v) for _, v in pairs)))  # type: ignore[call-overload]
+                element = _SCRATCH.get(kind, ctypes.c_double if kind == REAL else ctypes.c_int)
+                vals = (element * n)(*(_c_value(kind, v) for _, v in pairs))
                 call = self.raw.set[kind]
                 self.check(call.name, call.function(self.component, vrs, ctypes.c_size_t(n),
                                                     vals, ctypes.c_size_t(n)), time)
-        pairs = by_type.get(BOOLEAN)
-        if pairs:
-            vrs = (ctypes.c_uint * len(pairs))(*(vr for vr, _ in pairs))
-            bools = (ctypes.c_bool * len(pairs))(*(bool(v) for _, v in pairs))
-            self.call("fmi3SetBoolean", time,
-                      lambda: fmu.fmi3SetBoolean(c, vrs, len(pairs), bools, len(pairs)))
         pairs = by_type.get(STRING)
         if pairs:
             vrs_s = (ctypes.c_uint * len(pairs))(*(vr for vr, _ in pairs))

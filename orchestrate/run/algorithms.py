@@ -55,10 +55,11 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
             w.call(indent, w.bind(f"take{i}_{j}", plan.buses[(PRE, call.kind)].take),
                    [w.bind(f"src{i}_{j}", call.source_index), "None",
                     w.bind(f"dst{i}_{j}", call.target), "'clip'"])
-        if call.scratch is not None:   # C bools (FMI 3.0): from the input bus
-            scratch = w.bind(f"sb{i}_{j}", call.scratch)
-            for pos in range(len(call.sources)):
+        if call.scratch is not None:   # values of a narrower C type (FMI 3.0): from the
+            scratch = w.bind(f"sb{i}_{j}", call.scratch)   # input bus, and back as the FMU
+            for pos in range(len(call.sources)):            # gets them (what is recorded)
                 w.copy(indent, f"{scratch}[{pos}]", w.input(call.kind, call.lo + pos))
+                w.copy(indent, w.input(call.kind, call.lo + pos), f"{scratch}[{pos}]")
         n = w.bind(f"sn{i}_{j}", call.n)
         w.checked_call(indent, i, call.name, w.bind(f"set{i}_{j}", call.function),
                        [comp, w.bind(f"svr{i}_{j}", call.vrs), n,
@@ -115,7 +116,7 @@ def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
         w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
                        [comp, w.bind(f"gvr{i}_{j}", call.vrs), n,
                         w.bind(f"gp{i}_{j}", call.pointer), *([n] if call.counted else [])])
-        if call.scratch is not None:   # C bools (FMI 3.0): into the output bus
+        if call.scratch is not None:   # values of a narrower C type: into the output bus
             scratch = w.bind(f"gb{i}_{j}", call.scratch)
             for pos in range(call.n.value):
                 w.copy(indent, w.output(call.kind, call.lo + pos), f"{scratch}[{pos}]")

@@ -36,6 +36,13 @@ from orchestrate.run.system import Connection, Instances, StimulusDef, System, V
 from orchestrate.scenario.schema import ScalarValue
 
 TYPES = (REAL, INTEGER, BOOLEAN)
+GROUPS = (REAL, "Float32", INTEGER, "Int8", "UInt8", "Int16", "UInt16", BOOLEAN)
+"""One get and one set per instance and group: a type, or the FMI 3.0 type of a narrower
+Real or Integer (Variable.fmi_type); FMI 2.0 has the first, third and last only."""
+
+
+def _group(var: Variable) -> str:
+    return var.fmi_type or var.type
 CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
 
 
@@ -77,7 +84,7 @@ class GetCall(NamedTuple):
 
 
 def _bus(kind: str) -> str:
-    return "real" if kind == REAL else "int"
+    return "real" if kind in (REAL, "Float32") else "int"
 
 
 @dataclass
@@ -102,9 +109,10 @@ class InstancePlan:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
         for call in self.sets:
             buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
-            if call.scratch is not None:
+            if call.scratch is not None:   # as the step loop does (algorithms._sets)
                 for pos, value in enumerate(call.target.tolist()):
                     call.scratch[pos] = value
+                call.target[:] = list(call.scratch)
             self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
                                                 call.pointer,
                                                 *((call.n,) if call.counted else ())), t)
@@ -178,17 +186,17 @@ def _layout(system: System) -> _Layout:
     sources = {c.src for c in system.connections}
     recorded = set(system.record)
     for name, inst in system.instances.items():
-        lay.gets[name] = {t: [] for t in TYPES}
-        lay.sets[name] = {t: [] for t in TYPES}
+        lay.gets[name] = {t: [] for t in GROUPS}
+        lay.sets[name] = {t: [] for t in GROUPS}
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
             if not inst.model.moves(var):
                 continue
             if ref in system.inputs_set:
-                lay.sets[name][var.type].append(var)
+                lay.sets[name][_group(var)].append(var)
             elif ref in sources or ref in recorded:
-                lay.gets[name][var.type].append(var)
-        for kind in TYPES:
+                lay.gets[name][_group(var)].append(var)
+        for kind in GROUPS:
             for var in lay.gets[name][kind]:
                 lay.take_out(VarRef(name, var.name), kind)
             for var in lay.sets[name][kind]:
@@ -207,11 +215,10 @@ def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
 
 
 def _scratch(slave: Instance, kind: str, n: int) -> ctypes.Array[ctypes.c_bool] | None:
-    """The C bools a Boolean get or set goes through when the FMI version's Boolean is a
-    byte (FMI 3.0); None when the call reads and writes the Integer bus directly."""
-    if kind == BOOLEAN and slave.version.boolean_bytes:
-        return (ctypes.c_bool * n)()
-    return None
+    """The C array a get or set of group kind goes through when its C values are not the
+    bus's (FMI 3.0 Boolean, Float32, Int8 ...); None when the call uses the bus itself."""
+    ctype = slave.version.scratch_types.get(kind)
+    return None if ctype is None else (ctype * n)()
 
 
 def _address(array: ctypes.Array[ctypes.c_bool]) -> ctypes.c_void_p:
@@ -221,7 +228,7 @@ def _address(array: ctypes.Array[ctypes.c_bool]) -> ctypes.c_void_p:
 def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
     calls: list[SetCall] = []
-    for kind in TYPES:
+    for kind in GROUPS:
         variables = lay.sets[name][kind]
         if not variables:
             continue
@@ -245,7 +252,7 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
 def _get_calls(lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[GetCall, ...]:
     calls: list[GetCall] = []
-    for kind in TYPES:
+    for kind in GROUPS:
         variables = lay.gets[name][kind]
         if not variables:
             continue

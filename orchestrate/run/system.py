@@ -18,6 +18,7 @@ from orchestrate.fmi.description import (
     FmuFileError,
     FmuModel,
     Variable,
+    holds,
     read_model,
     variable_hint,
 )
@@ -45,6 +46,7 @@ from orchestrate.scenario.stimuli import (
 )
 
 TIME_TOL = 1e-9
+_WIDEST = {"Real": "Float64", "Integer": "Int32"}
 
 
 @dataclass
@@ -303,6 +305,11 @@ def _connections(scenario: Scenario, instances: dict[str, InstanceDef]) -> list[
         if sv.type != dv.type:
             raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
                             f"{dv.type}", where, "connect variables of the same type")
+        if not holds(dv, sv):
+            raise UserError(f"connection {text!r}: {dst} ({dv.fmi_type}) cannot hold every "
+                            f"value of {src} ({sv.fmi_type or _WIDEST[sv.type]})", where,
+                            "connect variables whose types hold the same values, or a "
+                            "narrower source to a wider input")
         if sv.unit != dv.unit:
             raise UserError(f"connection {text!r}: unit mismatch, {src} is in "
                             f"{sv.unit or 'no unit'} but {dst} is in {dv.unit or 'no unit'}",

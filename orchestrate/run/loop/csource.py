@@ -28,6 +28,9 @@ from orchestrate.run.plan import Plan
 from orchestrate.run.recorder import PRE
 
 _BUS = {"real": "real", "int": "ints"}
+_SCRATCH = {ctypes.c_bool: "_Bool", ctypes.c_float: "float", ctypes.c_int8: "signed char",
+            ctypes.c_uint8: "unsigned char", ctypes.c_int16: "short",
+            ctypes.c_uint16: "unsigned short"}   # the C element type of a call's array
 
 
 def _address(value: object) -> int:
@@ -103,8 +106,9 @@ class CLoopWriter:
                          f"(const unsigned int *)ptr[{len(args.pointers)}];")
             args.pointers.append(ctypes.addressof(value))
             expr = name
-        elif isinstance(value, ctypes.Array) and value._type_ is ctypes.c_bool:  # C bools
-            args.declare(f"_Bool *const {name} = (_Bool *)ptr[{len(args.pointers)}];")
+        elif isinstance(value, ctypes.Array) and value._type_ in _SCRATCH:  # a call's values
+            c_type = _SCRATCH[value._type_]
+            args.declare(f"{c_type} *const {name} = ({c_type} *)ptr[{len(args.pointers)}];")
             args.pointers.append(ctypes.addressof(value))
             expr = name
         elif isinstance(value, ctypes.c_void_p):        # a component, a pointer into a bus

@@ -250,3 +250,44 @@ def test_an_update_that_terminates_ends_the_run_at_the_step(events3, tmp_path):
     assert result.status == "terminated" and result.termination is not None
     assert result.termination.time == pytest.approx(0.49)   # the step that reached x = 0.5
     assert read_csv(result.csv)["time"][-1] == pytest.approx(0.49)
+
+
+def test_float32_and_small_integers_travel_exactly_and_connect_only_without_loss(gain3,
+                                                                                 tmp_path):
+    data = {"fmus": {"g": {"path": str(gain3)}, "h": {"path": str(gain3)}},
+            "connections": ["g.f32out -> h.f32in", "g.i8out -> h.ni"],
+            "stimuli": {"g.f32in": {"type": "sine", "amplitude": 1.0, "frequency": 1.0},
+                        "g.i8in": {"type": "ramp", "time": 0.0, "duration": 1.0,
+                                   "after": 100}},
+            "experiment": {"stop": 1.0, "step": H}}
+    rows = read_csv(_both(data, tmp_path, "types").csv)
+    t = np.arange(101) * H
+    f32 = np.sin(2 * np.pi * t).astype(np.float32)          # what g gets (rounded)
+    np.testing.assert_allclose(rows["g.f32in"], f32.astype(float), rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(rows["g.f32out"][1:], (2 * f32[:-1]).astype(float))
+    # Gauss-Seidel, g before h: h steps from t_k with g's output after g's step from t_k
+    np.testing.assert_array_equal(rows["h.f32in"][:-1], (2 * f32[:-1]).astype(float))
+    np.testing.assert_array_equal(rows["h.f32out"][1:], (4 * f32[:-1]).astype(float))
+    i8 = np.rint(100 * t).astype(int)
+    assert list(rows["g.i8in"]) == list(i8) and list(rows["g.i8out"][1:]) == list(-i8[:-1])
+    assert list(rows["h.no"][1:]) == list(-3 * i8[:-1])
+    assert list(rows["g.u16out"]) == list(range(101))
+    # against fmpy.simulate_fmu: the same FMU fed the same (already rounded) inputs
+    table = np.zeros(101, dtype=[("time", float), ("f32in", np.float32), ("i8in", np.int8),
+                                 ("u", float), ("ni", np.int32), ("bi", np.bool_)])
+    table["time"], table["f32in"], table["i8in"] = t, f32, i8
+    ref = fmpy.simulate_fmu(str(gain3), stop_time=1.0, step_size=H, output_interval=H,
+                            input=table, output=["f32out", "i8out", "u16out"])
+    for name in ("f32out", "i8out", "u16out"):
+        np.testing.assert_array_equal(rows[f"g.{name}"], ref[name])
+    wider = {**data, "connections": ["g.y -> h.f32in"]}
+    with pytest.raises(UserError, match=r"h\.f32in \(Float32\) cannot hold every value of "
+                                         r"g\.y \(Float64\)"):
+        run_scenario(scenario_from_dict(wider, base_dir=tmp_path))
+    narrow = {**data, "connections": ["g.no -> h.i8in"]}
+    with pytest.raises(UserError, match=r"h\.i8in \(Int8\) cannot hold every value of g\.no"):
+        run_scenario(scenario_from_dict(narrow, base_dir=tmp_path))
+    out_of_range = {**data, "fmus": {"g": {"path": str(gain3), "start": {"i8in": 200}},
+                                     "h": {"path": str(gain3)}}}
+    with pytest.raises(UserError, match=r"g\.i8in = 200 is outside the range .*\[-128, 127\]"):
+        run_scenario(scenario_from_dict(out_of_range, base_dir=tmp_path))

@@ -5,6 +5,7 @@
  *   steps                        (Int32: fmi3DoStep calls that completed)
  *   bo = !bi                     (Boolean feedthrough)
  *   big                          (an Int64 output the master does not use: its get is a stub)
+ *   f32out = 2*f32in (Float32), i8out = -i8in (Int8), u16out = steps (UInt16)
  *   label                        (String parameter, logged at exit of initialisation)
  * A step that would pass t_end ends there with terminateSimulation = true; a communication
  * point that does not match the FMU's time is an Error; a step from t >= discard_at longer
@@ -26,6 +27,8 @@ typedef struct {
     double time, u, x, k, t_end, discard_at, h_max;
     int ni, steps;
     bool bi;
+    float f32;
+    signed char i8;
     char label[64];
 } Gain3;
 
@@ -51,6 +54,8 @@ static void defaults(Gain3 *g)
     g->discard_at = 1e300;
     g->ni = g->steps = 0;
     g->bi = false;
+    g->f32 = 0.0f;
+    g->i8 = 0;
     strcpy(g->label, "gain3");
 }
 
@@ -313,5 +318,96 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
     g->time = end;
     g->steps += 1;
     *lastSuccessfulTime = end;
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                          fmi3Float32 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] == 15) {
+            values[i] = g->f32;
+        } else if (vr[i] == 16) {
+            values[i] = 2.0f * g->f32;
+        } else {
+            return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                          const fmi3Float32 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 15) {
+            return fmi3Error;
+        }
+        g->f32 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                       fmi3Int8 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] == 17) {
+            values[i] = g->i8;
+        } else if (vr[i] == 18) {
+            values[i] = (fmi3Int8)(-g->i8);
+        } else {
+            return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetInt8(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                       const fmi3Int8 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 17) {
+            return fmi3Error;
+        }
+        g->i8 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt16 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 19) {
+            return fmi3Error;
+        }
+        values[i] = (fmi3UInt16)g->steps;
+    }
     return fmi3OK;
 }

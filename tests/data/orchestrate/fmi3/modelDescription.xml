@@ -24,6 +24,11 @@
     <Float64 name="discard_at" valueReference="11" causality="parameter" variability="fixed" start="1e300"/>
     <Float64 name="h_max" valueReference="13" causality="parameter" variability="fixed" start="1e300"/>
     <Int64 name="big" valueReference="14" causality="output" variability="discrete"/>
+    <Float32 name="f32in" valueReference="15" causality="input" variability="continuous" start="0"/>
+    <Float32 name="f32out" valueReference="16" causality="output" variability="continuous"/>
+    <Int8 name="i8in" valueReference="17" causality="input" variability="discrete" start="0"/>
+    <Int8 name="i8out" valueReference="18" causality="output" variability="discrete"/>
+    <UInt16 name="u16out" valueReference="19" causality="output" variability="discrete"/>
     <String name="label" valueReference="12" causality="parameter" variability="fixed">
       <Start value="gain3"/>
     </String>
@@ -35,5 +40,8 @@
     <Output valueReference="7" dependencies=""/>
     <Output valueReference="10" dependencies="9"/>
     <Output valueReference="14" dependencies=""/>
+    <Output valueReference="16" dependencies="15"/>
+    <Output valueReference="18" dependencies="17"/>
+    <Output valueReference="19" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>
