@@ -24,14 +24,16 @@ VERSIONS = ("2.0", "3.0")
 
 # FMI 3.0 type -> the master's type: Float64 and Float32 travel as Real, Int32, Int8, UInt8,
 # Int16 and UInt16 as Integer, Boolean as Boolean (the narrower ones and Boolean converted at
-# their get and set, Variable.fmi_type); UInt32, Int64, UInt64, Enumeration (Int64), Binary
-# keep their FMI 3.0 names and are not used (a value of them may not fit the Integer bus)
+# their get and set, Variable.fmi_type), an Enumeration as Integer (its items' values on
+# the Integer bus, got and set as Int64); UInt32, Int64, UInt64, Binary keep their FMI 3.0
+# names and are not used (a value of them may not fit the Integer bus)
 _TYPES_3 = {"Float64": REAL, "Float32": REAL, "Int32": INTEGER, "Int8": INTEGER,
             "UInt8": INTEGER, "Int16": INTEGER, "UInt16": INTEGER, "Boolean": BOOLEAN,
-            "String": STRING}
+            "String": STRING, ENUMERATION: INTEGER}
 _DEFAULT_3 = {REAL: "Float64", INTEGER: "Int32"}
 INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
-              "UInt16": (0, 65535), "Int32": (-2**31, 2**31 - 1)}
+              "UInt16": (0, 65535), "Int32": (-2**31, 2**31 - 1),
+              ENUMERATION: (-2**31, 2**31 - 1)}
 FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
 MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})

@@ -51,14 +51,16 @@ from orchestrate.fmi.instance import (
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, SlaveState, Status
 
 _C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean", "Float32": "Float32",
-            "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16", "UInt16": "UInt16"}
+            "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16", "UInt16": "UInt16",
+            "Enumeration": "Int64"}
 # the C element type of each group whose C values are not the bus's (double, int)
 _SCRATCH: dict[str, type] = {BOOLEAN: ctypes.c_bool, "Float32": ctypes.c_float,
                              "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
-                             "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16}
+                             "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16,
+                             "Enumeration": ctypes.c_int64}
 _C_ELEMENT = {"Float64": "double", "Int32": "int", "Boolean": "_Bool", "Float32": "float",
               "Int8": "signed char", "UInt8": "unsigned char", "Int16": "short",
-              "UInt16": "unsigned short"}
+              "UInt16": "unsigned short", "Int64": "long long"}
 
 
 def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
@@ -77,7 +79,7 @@ def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
 
 _GET_SET_TYPES, _GET_SET_DEFS = _typedefs()
 EVENT_TIME_TOL = 1e-9     # as orchestrate.run.algorithms.EVENT_TIME_TOL
-MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16")
+MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16", "Enumeration")
 
 VERSION = Version(
     name="3.0",

@@ -36,7 +36,8 @@ from orchestrate.run.system import Connection, Instances, StimulusDef, System, V
 from orchestrate.scenario.schema import ScalarValue
 
 TYPES = (REAL, INTEGER, BOOLEAN)
-GROUPS = (REAL, "Float32", INTEGER, "Int8", "UInt8", "Int16", "UInt16", BOOLEAN)
+GROUPS = (REAL, "Float32", INTEGER, "Int8", "UInt8", "Int16", "UInt16", "Enumeration",
+          BOOLEAN)
 """One get and one set per instance and group: a type, or the FMI 3.0 type of a narrower
 Real or Integer (Variable.fmi_type); FMI 2.0 has the first, third and last only."""
 

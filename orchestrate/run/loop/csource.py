@@ -30,7 +30,8 @@ from orchestrate.run.recorder import PRE
 _BUS = {"real": "real", "int": "ints"}
 _SCRATCH = {ctypes.c_bool: "_Bool", ctypes.c_float: "float", ctypes.c_int8: "signed char",
             ctypes.c_uint8: "unsigned char", ctypes.c_int16: "short",
-            ctypes.c_uint16: "unsigned short"}   # the C element type of a call's array
+            ctypes.c_uint16: "unsigned short",
+            ctypes.c_int64: "long long"}   # the C element type of a call's array
 
 
 def _address(value: object) -> int:

@@ -169,7 +169,7 @@ def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
     with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
         interface(read_model(gain3, cosimulation=False))
     clocked = _edited(gain3, tmp_path / "Clocked.fmu", "</ModelVariables>",
-                      '<Clock name="tick" valueReference="20" causality="input" '
+                      '<Clock name="tick" valueReference="90" causality="input" '
                       'variability="discrete" intervalVariability="constant" '
                       'intervalDecimal="0.1"/></ModelVariables>')
     with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
@@ -291,3 +291,17 @@ def test_float32_and_small_integers_travel_exactly_and_connect_only_without_loss
                                      "h": {"path": str(gain3)}}}
     with pytest.raises(UserError, match=r"g\.i8in = 200 is outside the range .*\[-128, 127\]"):
         run_scenario(scenario_from_dict(out_of_range, base_dir=tmp_path))
+
+
+def test_an_fmi3_enumeration_is_set_by_item_name_and_recorded_as_its_value(gain3, tmp_path):
+    data = {"fmus": {"g": {"path": str(gain3), "parameters": {"mode": "off"}}},
+            "experiment": {"stop": 0.05, "step": H}, "output": {"record": ["g.modeout"]}}
+    rows = read_csv(_both(data, tmp_path, "enum").csv)
+    assert list(rows["g.modeout"]) == [3] * 6                 # off = 3, as the FMU says
+    plain = read_csv(_both({**data, "fmus": {"g": {"path": str(gain3)}}}, tmp_path,
+                           "enum_start").csv)
+    assert list(plain["g.modeout"]) == [2] * 6                # its start value, fast = 2
+    wrong = {**data, "fmus": {"g": {"path": str(gain3), "parameters": {"mode": "of"}}}}
+    with pytest.raises(UserError, match=r"g\.mode = 'of' is no item of the enumeration Mode "
+                                         r"\(slow = 1, fast = 2, off = 3\)"):
+        run_scenario(scenario_from_dict(wrong, base_dir=tmp_path))

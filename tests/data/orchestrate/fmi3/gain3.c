@@ -6,6 +6,7 @@
  *   bo = !bi                     (Boolean feedthrough)
  *   big                          (an Int64 output the master does not use: its get is a stub)
  *   f32out = 2*f32in (Float32), i8out = -i8in (Int8), u16out = steps (UInt16)
+ *   modeout = mode               (Enumeration Mode: slow = 1, fast = 2, off = 3; as Int64)
  *   label                        (String parameter, logged at exit of initialisation)
  * A step that would pass t_end ends there with terminateSimulation = true; a communication
  * point that does not match the FMU's time is an Error; a step from t >= discard_at longer
@@ -29,6 +30,7 @@ typedef struct {
     bool bi;
     float f32;
     signed char i8;
+    long long mode;
     char label[64];
 } Gain3;
 
@@ -56,6 +58,7 @@ static void defaults(Gain3 *g)
     g->bi = false;
     g->f32 = 0.0f;
     g->i8 = 0;
+    g->mode = 2;
     strcpy(g->label, "gain3");
 }
 
@@ -408,6 +411,40 @@ fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference vr[], s
             return fmi3Error;
         }
         values[i] = (fmi3UInt16)g->steps;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        fmi3Int64 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 20 && vr[i] != 21) {
+            return fmi3Error;
+        }
+        values[i] = g->mode;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        const fmi3Int64 values[], size_t nValues)
+{
+    Gain3 *g = (Gain3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 20 || values[i] < 1 || values[i] > 3) {
+            return fmi3Error;
+        }
+        g->mode = values[i];
     }
     return fmi3OK;
 }

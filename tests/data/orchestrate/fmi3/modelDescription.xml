@@ -9,6 +9,11 @@
   <UnitDefinitions>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <EnumerationType name="Mode">
+      <Item name="slow" value="1"/><Item name="fast" value="2"/><Item name="off" value="3"/>
+    </EnumerationType>
+  </TypeDefinitions>
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
     <Float64 name="u" valueReference="1" causality="input" variability="continuous" start="0" unit="rad"/>
@@ -29,6 +34,8 @@
     <Int8 name="i8in" valueReference="17" causality="input" variability="discrete" start="0"/>
     <Int8 name="i8out" valueReference="18" causality="output" variability="discrete"/>
     <UInt16 name="u16out" valueReference="19" causality="output" variability="discrete"/>
+    <Enumeration name="mode" declaredType="Mode" valueReference="20" causality="parameter" variability="fixed" start="2"/>
+    <Enumeration name="modeout" declaredType="Mode" valueReference="21" causality="output" variability="discrete"/>
     <String name="label" valueReference="12" causality="parameter" variability="fixed">
       <Start value="gain3"/>
     </String>
@@ -43,5 +50,6 @@
     <Output valueReference="16" dependencies="15"/>
     <Output valueReference="18" dependencies="17"/>
     <Output valueReference="19" dependencies=""/>
+    <Output valueReference="21" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>
