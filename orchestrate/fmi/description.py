@@ -63,6 +63,8 @@ class Variable:
     unit: str | None
     description: str | None
     fmi_type: str | None = None   # FMI 3.0 Float32, Int8, UInt8, Int16, UInt16 (else None)
+    array: str | None = None      # an element of this FMI 3.0 array variable ...
+    element: int = 0              # ... at this flat (row-major) position
 
     @property
     def settable_before_init(self) -> bool:
@@ -142,7 +144,10 @@ class FmuModel:
     generation_tool: str | None = None
     states: tuple[tuple[str, str], ...] = ()          # (state, its derivative) names
     moved: frozenset[str] = MOVED_2      # the types the master records, connects, stimulates
-    arrays: frozenset[str] = frozenset()  # variables with <Dimension> (FMI 3.0)
+    arrays: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """FMI 3.0 array variable -> its elements' names (a[1], a[2]; m[1,1], m[1,2], ...), which
+    are the variables the master uses (its sizes: the dimensions' start values)."""
+    structural: frozenset[str] = frozenset()   # parameters that size an array
 
     @property
     def model_name(self) -> str:
@@ -155,13 +160,10 @@ class FmuModel:
 
     def moves(self, var: Variable) -> bool:
         """Does the master record, connect and stimulate this variable?"""
-        return var.type in self.moved and var.name not in self.arrays
+        return var.type in self.moved
 
     def not_moved(self, var: Variable) -> str:
         """Why the master does not record, connect or stimulate var (for the message)."""
-        if var.name in self.arrays:
-            return (f"an array variable (FMI {self.fmi_version} <Dimension>); orchestrate "
-                    "does not record, connect or set arrays yet")
         if var.type == STRING:
             return "a String variable; String variables are never recorded or connected"
         moved = (", ".join(sorted(self.moved)) if self.fmi_version == "2.0"
@@ -171,7 +173,7 @@ class FmuModel:
 
     def settable(self, var: Variable) -> bool:
         """May the scenario set var as a parameter or start value?"""
-        return var.type in SETTABLE and var.name not in self.arrays
+        return var.type in SETTABLE and var.name not in self.structural
 
     def of_causality(self, causality: str) -> list[Variable]:
         return [v for v in self.variables.values() if v.causality == causality]
@@ -289,6 +291,25 @@ def _states(md: Any) -> tuple[tuple[str, str], ...]:
     return tuple(pairs)
 
 
+def _elements(array: Variable, shape: tuple[int, ...]) -> list[Variable]:
+    """The elements of an array variable, row-major, named a[i] or a[i,j] (from 1), each
+    with its start value when the array has one per element (or one for all)."""
+    import itertools
+    from dataclasses import replace
+
+    starts = (array.start or "").split()
+    size = 1
+    for n in shape:
+        size *= n
+    out: list[Variable] = []
+    for flat, index in enumerate(itertools.product(*(range(1, n + 1) for n in shape))):
+        start = (starts[flat] if len(starts) == size else starts[0] if len(starts) == 1
+                 else None)
+        out.append(replace(array, name=f"{array.name}[{','.join(map(str, index))}]",
+                           start=start, array=array.name, element=flat))
+    return out
+
+
 def _refused(md: Any) -> tuple[str, str] | None:
     """What of an FMU the master cannot run at all (message, fix), or None."""
     if md.fmiVersion == "2.0":
@@ -339,13 +360,30 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
     if refused is not None:
         raise FmuFileError(*refused)
     variables: dict[str, Variable] = {}
+    arrays: dict[str, tuple[str, ...]] = {}
+    declared = _declared(md)
     for mv in md.modelVariables:
-        variables[mv.name] = Variable(
+        one = Variable(
             name=mv.name, vr=int(mv.valueReference), type=_type_name(mv, md.fmiVersion),
             causality=str(mv.causality), variability=str(mv.variability),
             initial=mv.initial, start=None if mv.start is None else str(mv.start),
             unit=_unit(mv), description=mv.description,
             fmi_type=_fmi_type(mv, md.fmiVersion))
+        if not getattr(mv, "dimensions", None):
+            variables[mv.name] = one
+            continue
+        elements = _elements(one, tuple(int(n) for n in mv.shape))
+        arrays[mv.name] = tuple(e.name for e in elements)
+        for e in elements:
+            variables[e.name] = e
+            declared[e.name] = declared[mv.name]
+    structural = frozenset(str(d.variable.name) for mv in md.modelVariables
+                           for d in getattr(mv, "dimensions", None) or ()
+                           if d.variable is not None)
+
+    def names(refs: object) -> tuple[str, ...]:   # an array stands for its elements
+        return tuple(n for v in refs for n in arrays.get(v, (v,)))  # type: ignore[attr-defined]
+
     inputs = tuple(v.name for v in variables.values() if v.causality == "input")
     depends: dict[str, tuple[str, ...]] = {v.name: inputs for v in variables.values()
                                            if v.causality == "output"}
@@ -353,8 +391,9 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         if unknown.variable is None:
             continue
         if unknown.dependencies is not None:  # absent attribute: depends on every input
-            depends[unknown.variable.name] = tuple(
-                d.name for d in unknown.dependencies if d.causality == "input")
+            deps = names([d.name for d in unknown.dependencies if d.causality == "input"])
+            for output in names([unknown.variable.name]):
+                depends[output] = deps
     cs = _capabilities(md.coSimulation, "CoSimulation")
     me = _capabilities(md.modelExchange, "ModelExchange")
     used = cs or me
@@ -363,11 +402,10 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
                     model_identifier=used.model_identifier, guid=md.guid,
                     once_per_process=used.once_per_process, fmi_version=str(md.fmiVersion),
                     capabilities=used, model_exchange=me, co_simulation=cs,
-                    default_experiment=_default_experiment(md), declared=_declared(md),
+                    default_experiment=_default_experiment(md), declared=declared,
                     generation_tool=md.generationTool, states=_states(md),
                     moved=MOVED_2 if md.fmiVersion == "2.0" else MOVED_3,
-                    arrays=frozenset(str(mv.name) for mv in md.modelVariables
-                                     if getattr(mv, "dimensions", None)))
+                    arrays=arrays, structural=structural)
 
 
 def variable_hint(word: str, model: FmuModel, preferred: Sequence[str], what: str) -> str:

@@ -275,25 +275,46 @@ class Slave(Instance):
         """Parameters and start values: one call per group, through the raw calls (String
         through fmpy)."""
         by_type: dict[str, list[tuple[int, object]]] = {}
-        for var, value in values:
-            by_type.setdefault(var.fmi_type or var.type, []).append((var.vr, value))
+        for var, value in self._whole_arrays(values):
+            by_type.setdefault(var.fmi_type or var.type, []).append(
+                (-1 if var.array is not None and var.element else var.vr, value))
         fmu, c = self.fmu, self.fmu.component
         for kind in MOVED:   # one call per group, through the raw calls (statuses seen)
             pairs = by_type.get(kind)
             if pairs:
                 n = len(pairs)
-                vrs = (ctypes.c_uint * n)(*(vr for vr, _ in pairs))
+                refs = [vr for vr, _ in pairs if vr >= 0]   # an array's once
+                vrs = (ctypes.c_uint * len(refs))(*refs)
                 element = _SCRATCH.get(kind, ctypes.c_double if kind == REAL else ctypes.c_int)
                 vals = (element * n)(*(_c_value(kind, v) for _, v in pairs))
                 call = self.raw.set[kind]
-                self.check(call.name, call.function(self.component, vrs, ctypes.c_size_t(n),
-                                                    vals, ctypes.c_size_t(n)), time)
+                self.check(call.name, call.function(self.component, vrs,
+                                                    ctypes.c_size_t(len(refs)), vals,
+                                                    ctypes.c_size_t(n)), time)
         pairs = by_type.get(STRING)
         if pairs:
             vrs_s = (ctypes.c_uint * len(pairs))(*(vr for vr, _ in pairs))
             texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
             self.call("fmi3SetString", time,
                       lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
+
+    def _whole_arrays(self, values: Sequence[tuple[Variable, object]]
+                      ) -> list[tuple[Variable, object]]:
+        """The values with every array set as a whole: its elements in order, those not
+        given at their start values (FMI 3.0 sets all elements of an array in one call)."""
+        given = {var.name: value for var, value in values}
+        out: list[tuple[Variable, object]] = []
+        done: set[str] = set()
+        for var, value in values:
+            if var.array is None:
+                out.append((var, value))
+            elif var.array not in done:
+                done.add(var.array)
+                for name in self.model.arrays[var.array]:
+                    element = self.model.variables[name]
+                    start = element.start_value
+                    out.append((element, given.get(name, 0 if start is None else start)))
+        return out
 
     def enter_initialization(self, time: float) -> None:
         tolerance, start, stop = self._experiment

@@ -8,6 +8,7 @@ or C, ``loop/``) steps the instances, the recorder keeps the values.
 system          instances, variables, connections, the ``instance.variable`` resolver, live
                 instances
 graph           variable references, connections, Gauss-Seidel order, algebraic loops
+arrays          FMI 3.0 arrays: connections element by element, inputs set as a whole
 checks          checks before the run: declared ranges, capability flags, result size
 signals         a recorded column as plots and files see it; how output.plots name signals
 plan            values, reset, value buses, prepared calls, stimulus slots, the recorder

@@ -61,9 +61,10 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
                 w.copy(indent, f"{scratch}[{pos}]", w.input(call.kind, call.lo + pos))
                 w.copy(indent, w.input(call.kind, call.lo + pos), f"{scratch}[{pos}]")
         n = w.bind(f"sn{i}_{j}", call.n)
+        values = n if call.values is None else w.bind(f"sv{i}_{j}", call.values)
         w.checked_call(indent, i, call.name, w.bind(f"set{i}_{j}", call.function),
                        [comp, w.bind(f"svr{i}_{j}", call.vrs), n,
-                        w.bind(f"sp{i}_{j}", call.pointer), *([n] if call.counted else [])])
+                        w.bind(f"sp{i}_{j}", call.pointer), *([values] if call.counted else [])])
 
 
 def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
@@ -113,12 +114,13 @@ def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     comp = w.bind(f"c{i}", inst.slave.component)
     for j, call in enumerate(inst.gets):
         n = w.bind(f"gn{i}_{j}", call.n)
+        values = n if call.values is None else w.bind(f"gv{i}_{j}", call.values)
         w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
                        [comp, w.bind(f"gvr{i}_{j}", call.vrs), n,
-                        w.bind(f"gp{i}_{j}", call.pointer), *([n] if call.counted else [])])
+                        w.bind(f"gp{i}_{j}", call.pointer), *([values] if call.counted else [])])
         if call.scratch is not None:   # values of a narrower C type: into the output bus
             scratch = w.bind(f"gb{i}_{j}", call.scratch)
-            for pos in range(call.n.value):
+            for pos in range((call.values or call.n).value):
                 w.copy(indent, w.output(call.kind, call.lo + pos), f"{scratch}[{pos}]")
 
 

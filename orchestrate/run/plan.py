@@ -63,6 +63,7 @@ class SetCall(NamedTuple):
     target: NDArray[np.generic]          # ... for output_bus.take(source_index, None, target)
     counted: bool = False                # the call also takes the value count (FMI 3.0)
     scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call sends (FMI 3.0)
+    values: ctypes.c_size_t | None = None   # with arrays: the values, more than the vrs
 
 
 class GetCall(NamedTuple):
@@ -75,13 +76,14 @@ class GetCall(NamedTuple):
     pointer: ctypes.c_void_p
     counted: bool = False                # the call also takes the value count (FMI 3.0)
     scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call fills (FMI 3.0)
+    values: ctypes.c_size_t | None = None   # with arrays: the values, more than the vrs
     kind: str = "real"                   # bus kind
     lo: int = 0                          # its region of the output bus starts here ...
     target: NDArray[np.generic] | None = None   # ... and is this view (with a scratch)
 
     def args(self, component: ctypes.c_void_p) -> tuple[object, ...]:
-        return ((component, self.vrs, self.n, self.pointer, self.n) if self.counted
-                else (component, self.vrs, self.n, self.pointer))
+        return ((component, self.vrs, self.n, self.pointer, self.values or self.n)
+                if self.counted else (component, self.vrs, self.n, self.pointer))
 
 
 def _bus(kind: str) -> str:
@@ -114,9 +116,9 @@ class InstancePlan:
                 for pos, value in enumerate(call.target.tolist()):
                     call.scratch[pos] = value
                 call.target[:] = list(call.scratch)
-            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
-                                                call.pointer,
-                                                *((call.n,) if call.counted else ())), t)
+            self.check(call.name, call.function(
+                self.slave.component, call.vrs, call.n, call.pointer,
+                *((call.values or call.n,) if call.counted else ())), t)
 
     def get_outputs(self, t: float) -> None:
         for call in self.gets:
@@ -189,13 +191,18 @@ def _layout(system: System) -> _Layout:
     for name, inst in system.instances.items():
         lay.gets[name] = {t: [] for t in GROUPS}
         lay.sets[name] = {t: [] for t in GROUPS}
+        # an array is got as a whole (FMI 3.0: one value reference, all its elements)
+        wanted_arrays = {v.array for v in inst.model.variables.values()
+                         if v.array is not None and (VarRef(name, v.name) in sources
+                                                     or VarRef(name, v.name) in recorded)}
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
             if not inst.model.moves(var):
                 continue
             if ref in system.inputs_set:
                 lay.sets[name][_group(var)].append(var)
-            elif ref in sources or ref in recorded:
+            elif ref in sources or ref in recorded or (var.array is not None
+                                                       and var.array in wanted_arrays):
                 lay.gets[name][_group(var)].append(var)
         for kind in GROUPS:
             for var in lay.gets[name][kind]:
@@ -226,6 +233,16 @@ def _address(array: ctypes.Array[ctypes.c_bool]) -> ctypes.c_void_p:
     return ctypes.c_void_p(ctypes.addressof(array))
 
 
+def _vrs(variables: list[Variable]) -> list[int]:
+    """The value references of a call: each array's once (its elements follow each other,
+    in order, all of them)."""
+    out: list[int] = []
+    for var in variables:
+        if var.array is None or var.element == 0:
+            out.append(var.vr)
+    return out
+
+
 def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
     calls: list[SetCall] = []
@@ -239,10 +256,11 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
         sources = tuple(_source_slot(system, lay, r) for r in refs)
         raw = slave.raw.set[kind]
         scratch = _scratch(slave, kind, len(refs))
+        vrs = _vrs(variables)
         calls.append(SetCall(
             name=raw.name, function=raw.function,
-            vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(refs)),
+            vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
+            values=None if len(vrs) == len(refs) else ctypes.c_size_t(len(refs)),
             pointer=_pointer(bus_in, lo) if scratch is None else _address(scratch),
             kind=_bus(kind), lo=lo, sources=sources,
             source_index=np.array(sources, dtype=np.intp), target=bus_in[lo:lo + len(refs)],
@@ -260,10 +278,11 @@ def _get_calls(lay: _Layout, name: str, slave: Instance,
         lo = lay.out_slot[VarRef(name, variables[0].name)]
         raw = slave.raw.get[kind]
         scratch = _scratch(slave, kind, len(variables))
+        vrs = _vrs(variables)
         calls.append(GetCall(
             name=raw.name, function=raw.function,
-            vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(variables)),
+            vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
+            values=None if len(vrs) == len(variables) else ctypes.c_size_t(len(variables)),
             pointer=(_pointer(buses[(PRE, _bus(kind))], lo) if scratch is None
                      else _address(scratch)),
             counted=slave.version.values_counted, scratch=scratch, kind=_bus(kind), lo=lo,

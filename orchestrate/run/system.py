@@ -25,6 +25,7 @@ from orchestrate.fmi.description import (
 from orchestrate.fmi.fmu_io import extract, open_instance, remove_extracted
 from orchestrate.fmi.instance import Instance
 from orchestrate.fmi.names import STRING, FmuFailure
+from orchestrate.run.arrays import check_whole_arrays, element_pairs
 from orchestrate.run.checks import (
     Use,
     check_capabilities,
@@ -177,6 +178,11 @@ def resolve(text: str, models: Mapping[str, FmuModel], where: Location, role: st
                         (hint + " " if hint else "") + "instances: " + ", ".join(names))
     ref = VarRef(inst, var)
     model = models[inst]
+    if var not in model.variables and var in model.arrays:
+        elements = model.arrays[var]
+        raise UserError(f"{role}: {text} is an array of {len(elements)} elements; name one "
+                        f"({elements[0]} ... {elements[-1]})", where,
+                        f"write e.g. {inst}.{elements[0]}")
     if var not in model.variables:
         raise _unknown_variable(ref, model, where, role, causalities)
     if recordable and model.variables[var].type == STRING:
@@ -213,6 +219,11 @@ def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
             where = scenario.where("fmus", name, section, var_name, key=True)
             ref = VarRef(name, var_name)
             var = model.variables.get(var_name)
+            if var is None and var_name in model.arrays:
+                elements = model.arrays[var_name]
+                raise UserError(f"{ref} is an array of {len(elements)} elements: set them one "
+                                f"by one ({elements[0]}: ..., {elements[-1]}: ...)", where,
+                                f"write {elements[0]}: value, ...")
             if var is None:
                 wanted = ("parameter",) if section == "parameters" else ("input", "output")
                 raise _unknown_variable(ref, model, where, section, wanted)
@@ -269,55 +280,59 @@ def _connections(scenario: Scenario, instances: dict[str, InstanceDef]) -> list[
     models = models_of(instances)
     for i, text in enumerate(scenario.connections):
         where = scenario.where("connections", i)
-        a, b, c, d = scenario.connection_parts(i)
+        a, written_b, c, written_d = scenario.connection_parts(i)
         role = f"connection {text!r}"
-        src = resolve(f"{a}.{b}", models, where, role, ("output",))
-        dst = resolve(f"{c}.{d}", models, where, role, ("input",))
-        src_model, dst_model = instances[a].model, instances[c].model
-        sv, dv = src_model.variables[b], dst_model.variables[d]
-        if dv.causality == "output":
-            raise UserError(f"connection {text!r} goes into {dst}, an output", where,
-                            "a connection ends at an input; inputs of "
-                            f"{c}: {', '.join(_names_of(dst_model, ['input'])) or 'none'}")
-        if dv.causality != "input":
-            raise UserError(f"connection {text!r} goes into {dst}, which is "
-                            f"{_a(dv.causality)}, not an input", where,
-                            "a connection ends at an input; set parameters under parameters:")
-        if sv.causality != "output":
-            raise UserError(f"connection {text!r} starts at {src}, which is "
-                            f"{_a(sv.causality)}, not an output", where,
-                            "a connection starts at an output; outputs of "
-                            f"{a}: {', '.join(_names_of(src_model, ['output'])) or 'none'}")
-        if dst in seen:
-            first = seen[dst]
-            raise UserError(f"input {dst} is connected twice: line {first.where.line} "
-                            f"({scenario.connections[first.index]!r}) and line "
-                            f"{where.line} ({text!r})", where,
-                            "an input takes one connection; remove one of them")
-        if STRING in (sv.type, dv.type):
-            raise UserError(f"connection {text!r}: String variables are never connected "
-                            f"(orchestrate passes Real, Integer, Boolean and Enumeration "
-                            f"values)", where, "set a String input under start: instead")
-        for ref, var, model in ((src, sv, src_model), (dst, dv, dst_model)):
-            if not model.moves(var):
-                raise UserError(f"connection {text!r}: {ref} is {model.not_moved(var)}", where,
-                                "remove the connection")
-        if sv.type != dv.type:
-            raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
-                            f"{dv.type}", where, "connect variables of the same type")
-        if not holds(dv, sv):
-            raise UserError(f"connection {text!r}: {dst} ({dv.fmi_type}) cannot hold every "
-                            f"value of {src} ({sv.fmi_type or _WIDEST[sv.type]})", where,
-                            "connect variables whose types hold the same values, or a "
-                            "narrower source to a wider input")
-        if sv.unit != dv.unit:
-            raise UserError(f"connection {text!r}: unit mismatch, {src} is in "
-                            f"{sv.unit or 'no unit'} but {dst} is in {dv.unit or 'no unit'}",
-                            where, "connect variables with the same unit (the master does "
-                                   "not convert units)")
-        conn = Connection(src, dst, sv.type, i, where)
-        seen[dst] = conn
-        out.append(conn)
+        pairs = ([(written_b, written_d)] if a not in instances or c not in instances
+                 else element_pairs(instances[a].model, written_b, instances[c].model,
+                                     written_d, role, where))
+        for b, d in pairs:
+            src = resolve(f"{a}.{b}", models, where, role, ("output",))
+            dst = resolve(f"{c}.{d}", models, where, role, ("input",))
+            src_model, dst_model = instances[a].model, instances[c].model
+            sv, dv = src_model.variables[b], dst_model.variables[d]
+            if dv.causality == "output":
+                raise UserError(f"connection {text!r} goes into {dst}, an output", where,
+                                "a connection ends at an input; inputs of "
+                                f"{c}: {', '.join(_names_of(dst_model, ['input'])) or 'none'}")
+            if dv.causality != "input":
+                raise UserError(f"connection {text!r} goes into {dst}, which is "
+                                f"{_a(dv.causality)}, not an input", where,
+                                "a connection ends at an input; set parameters under parameters:")
+            if sv.causality != "output":
+                raise UserError(f"connection {text!r} starts at {src}, which is "
+                                f"{_a(sv.causality)}, not an output", where,
+                                "a connection starts at an output; outputs of "
+                                f"{a}: {', '.join(_names_of(src_model, ['output'])) or 'none'}")
+            if dst in seen:
+                first = seen[dst]
+                raise UserError(f"input {dst} is connected twice: line {first.where.line} "
+                                f"({scenario.connections[first.index]!r}) and line "
+                                f"{where.line} ({text!r})", where,
+                                "an input takes one connection; remove one of them")
+            if STRING in (sv.type, dv.type):
+                raise UserError(f"connection {text!r}: String variables are never connected "
+                                f"(orchestrate passes Real, Integer, Boolean and Enumeration "
+                                f"values)", where, "set a String input under start: instead")
+            for ref, var, model in ((src, sv, src_model), (dst, dv, dst_model)):
+                if not model.moves(var):
+                    raise UserError(f"connection {text!r}: {ref} is {model.not_moved(var)}", where,
+                                    "remove the connection")
+            if sv.type != dv.type:
+                raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
+                                f"{dv.type}", where, "connect variables of the same type")
+            if not holds(dv, sv):
+                raise UserError(f"connection {text!r}: {dst} ({dv.fmi_type}) cannot hold every "
+                                f"value of {src} ({sv.fmi_type or _WIDEST[sv.type]})", where,
+                                "connect variables whose types hold the same values, or a "
+                                "narrower source to a wider input")
+            if sv.unit != dv.unit:
+                raise UserError(f"connection {text!r}: unit mismatch, {src} is in "
+                                f"{sv.unit or 'no unit'} but {dst} is in {dv.unit or 'no unit'}",
+                                where, "connect variables with the same unit (the master does "
+                                       "not convert units)")
+            conn = Connection(src, dst, sv.type, i, where)
+            seen[dst] = conn
+            out.append(conn)
     return out
 
 
@@ -411,7 +426,10 @@ def _record(scenario: Scenario, instances: Mapping[str, InstanceDef],
     refs: list[VarRef] = []
     for i, text in enumerate(wanted):
         where = scenario.where("output", "record", i)
-        if any(ch in text for ch in "*?["):
+        inst_name, _, var_name = text.partition(".")
+        a_name = (inst_name in instances        # an array element, a[2], is a name
+                  and var_name in instances[inst_name].model.variables)
+        if any(ch in text for ch in "*?[") and not a_name:
             hits = [r for r in everything if fnmatch.fnmatchcase(str(r), text)
                     and instances[r.instance].model.moves(
                         instances[r.instance].model.variables[r.variable])]
@@ -484,6 +502,7 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
         names, connections, feedthrough_inputs(instances))
     inputs_set: dict[VarRef, Connection | StimulusDef] = {**connected}
     inputs_set.update({s.target: s for s in stimuli})
+    check_whole_arrays(instances, inputs_set)
     record = _record(scenario, instances, set(inputs_set))
     _check_plots(scenario, record, connections)
     exp = scenario.experiment

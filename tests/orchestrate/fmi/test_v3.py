@@ -33,8 +33,8 @@ def probe(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _run(data: dict, tmp: Path, name: str, loop: str):
-    scenario = scenario_from_dict({**data, "output": {"dir": str(tmp / f"{name}_{loop}"),
-                                                      "plot": False}}, base_dir=tmp)
+    output = {**data.get("output", {}), "dir": str(tmp / f"{name}_{loop}"), "plot": False}
+    scenario = scenario_from_dict({**data, "output": output}, base_dir=tmp)
     return run_scenario(scenario, loop=loop)
 
 
@@ -305,3 +305,40 @@ def test_an_fmi3_enumeration_is_set_by_item_name_and_recorded_as_its_value(gain3
     with pytest.raises(UserError, match=r"g\.mode = 'of' is no item of the enumeration Mode "
                                          r"\(slow = 1, fast = 2, off = 3\)"):
         run_scenario(scenario_from_dict(wrong, base_dir=tmp_path))
+
+
+def test_arrays_are_recorded_connected_and_set_element_by_element(gain3, tmp_path):
+    data = {"fmus": {"g": {"path": str(gain3), "start": {"va[2]": 5.0}},
+                     "h": {"path": str(gain3)}},
+            "connections": ["g.vb -> h.va"],                 # element by element
+            "stimuli": {"g.u": 1.0},
+            "experiment": {"stop": 0.05, "step": H},
+            "output": {"record": ["g.vb*", "g.mat*", "h.va*", "h.vb[2]"]}}
+    rows = read_csv(_both(data, tmp_path, "arrays").csv)
+    names = rows.dtype.names
+    assert names[1:4] == ("g.vb[1]", "g.vb[2]", "g.vb[3]")
+    # mat has n x 2 elements, n the structural parameter nrows = 2
+    assert names[4:8] == ("g.mat[1,1]", "g.mat[1,2]", "g.mat[2,1]", "g.mat[2,2]")
+    # by hand: va = 1 5 3 (start, one element set), vb = 2 va, h.va = g.vb, h.vb = 2 h.va;
+    # mat[i,j] = 10 i + j + x with x' = u = 1
+    assert [list(rows[f"g.vb[{i}]"]) for i in (1, 2, 3)] == [[2.0] * 6, [10.0] * 6, [6.0] * 6]
+    assert [rows[f"h.va[{i}]"][0] for i in (1, 2, 3)] == [2.0, 10.0, 6.0]
+    assert list(rows["h.vb[2]"]) == [20.0] * 6
+    for i, j in ((1, 1), (1, 2), (2, 1), (2, 2)):
+        np.testing.assert_allclose(rows[f"g.mat[{i},{j}]"], 10 * i + j + rows["time"],
+                                   rtol=0, atol=1e-12)
+    partly = {**data, "connections": ["g.vb[1] -> h.va[1]"]}
+    with pytest.raises(UserError, match=r"h\.va is an array input set as a whole: h\.va\[2\] "
+                                         r"is neither connected nor stimulated"):
+        run_scenario(scenario_from_dict(partly, base_dir=tmp_path))
+    sizes = {**data, "connections": ["g.mat -> h.va"]}
+    with pytest.raises(UserError, match=r"mat has 4 elements and va has 3 elements"):
+        run_scenario(scenario_from_dict(sizes, base_dir=tmp_path))
+    whole = {**data, "output": {"record": ["g.vb"]}}
+    with pytest.raises(UserError, match=r"g\.vb is an array of 3 elements; name one "
+                                         r"\(vb\[1\] \.\.\. vb\[3\]\)"):
+        run_scenario(scenario_from_dict(whole, base_dir=tmp_path))
+    structural = {**data, "fmus": {"g": {"path": str(gain3), "parameters": {"nrows": 3}},
+                                   "h": {"path": str(gain3)}}}
+    with pytest.raises(UserError, match=r"g\.nrows"):
+        run_scenario(scenario_from_dict(structural, base_dir=tmp_path))

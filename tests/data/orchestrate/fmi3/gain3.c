@@ -7,6 +7,8 @@
  *   big                          (an Int64 output the master does not use: its get is a stub)
  *   f32out = 2*f32in (Float32), i8out = -i8in (Int8), u16out = steps (UInt16)
  *   modeout = mode               (Enumeration Mode: slow = 1, fast = 2, off = 3; as Int64)
+ *   vb = 2*va                    (Float64 arrays of 3, va start 1 2 3)
+ *   mat[i,j] = 10*i + j + x      (Float64 array of n x 2, n a structural parameter, 2)
  *   label                        (String parameter, logged at exit of initialisation)
  * A step that would pass t_end ends there with terminateSimulation = true; a communication
  * point that does not match the FMU's time is an Error; a step from t >= discard_at longer
@@ -31,6 +33,7 @@ typedef struct {
     float f32;
     signed char i8;
     long long mode;
+    double va[3];
     char label[64];
 } Gain3;
 
@@ -59,6 +62,7 @@ static void defaults(Gain3 *g)
     g->f32 = 0.0f;
     g->i8 = 0;
     g->mode = 2;
+    g->va[0] = 1.0; g->va[1] = 2.0; g->va[2] = 3.0;
     strcpy(g->label, "gain3");
 }
 
@@ -134,38 +138,67 @@ static int float_get(Gain3 *g, fmi3ValueReference vr, double *v)
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                           fmi3Float64 values[], size_t nValues)
 {
-    size_t i;
-    if (nValues != n) {
-        return fmi3Error;
-    }
+    Gain3 *g = (Gain3 *)instance;
+    size_t i, k = 0;
+    int a, b;
     for (i = 0; i < n; i++) {
-        if (!float_get((Gain3 *)instance, vr[i], &values[i])) {
-            return fmi3Error;
+        if (vr[i] == 22 || vr[i] == 23) {
+            for (a = 0; a < 3; a++) {
+                if (k >= nValues) {
+                    return fmi3Error;
+                }
+                values[k++] = (vr[i] == 22 ? 1.0 : 2.0) * g->va[a];
+            }
+        } else if (vr[i] == 24) {
+            for (a = 1; a <= 2; a++) {
+                for (b = 1; b <= 2; b++) {
+                    if (k >= nValues) {
+                        return fmi3Error;
+                    }
+                    values[k++] = 10.0 * a + b + g->x;
+                }
+            }
+        } else {
+            if (k >= nValues || !float_get(g, vr[i], &values[k])) {
+                return fmi3Error;
+            }
+            k++;
         }
     }
-    return fmi3OK;
+    return k == nValues ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                           const fmi3Float64 values[], size_t nValues)
 {
     Gain3 *g = (Gain3 *)instance;
-    size_t i;
-    if (nValues != n) {
-        return fmi3Error;
-    }
+    size_t i, k = 0;
+    int a;
     for (i = 0; i < n; i++) {
+        if (vr[i] == 22) {
+            for (a = 0; a < 3; a++) {
+                if (k >= nValues) {
+                    return fmi3Error;
+                }
+                g->va[a] = values[k++];
+            }
+            continue;
+        }
+        if (k >= nValues) {
+            return fmi3Error;
+        }
         switch (vr[i]) {
-        case 1: g->u = values[i]; break;
-        case 3: g->x = values[i]; break;
-        case 4: g->k = values[i]; break;
-        case 8: g->t_end = values[i]; break;
-        case 11: g->discard_at = values[i]; break;
-        case 13: g->h_max = values[i]; break;
+        case 1: g->u = values[k]; break;
+        case 3: g->x = values[k]; break;
+        case 4: g->k = values[k]; break;
+        case 8: g->t_end = values[k]; break;
+        case 11: g->discard_at = values[k]; break;
+        case 13: g->h_max = values[k]; break;
         default: return fmi3Error;
         }
+        k++;
     }
-    return fmi3OK;
+    return k == nValues ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
@@ -445,6 +478,23 @@ fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], si
             return fmi3Error;
         }
         g->mode = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt64 values[], size_t nValues)
+{
+    size_t i;
+    (void)instance;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 25) {
+            return fmi3Error;
+        }
+        values[i] = 2;
     }
     return fmi3OK;
 }

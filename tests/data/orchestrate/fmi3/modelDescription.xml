@@ -36,6 +36,17 @@
     <UInt16 name="u16out" valueReference="19" causality="output" variability="discrete"/>
     <Enumeration name="mode" declaredType="Mode" valueReference="20" causality="parameter" variability="fixed" start="2"/>
     <Enumeration name="modeout" declaredType="Mode" valueReference="21" causality="output" variability="discrete"/>
+    <Float64 name="va" valueReference="22" causality="input" variability="continuous" start="1 2 3">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="vb" valueReference="23" causality="output" variability="continuous">
+      <Dimension start="3"/>
+    </Float64>
+    <Float64 name="mat" valueReference="24" causality="output" variability="continuous">
+      <Dimension valueReference="25"/>
+      <Dimension start="2"/>
+    </Float64>
+    <UInt64 name="nrows" valueReference="25" causality="structuralParameter" variability="fixed" start="2"/>
     <String name="label" valueReference="12" causality="parameter" variability="fixed">
       <Start value="gain3"/>
     </String>
@@ -51,5 +62,7 @@
     <Output valueReference="18" dependencies="17"/>
     <Output valueReference="19" dependencies=""/>
     <Output valueReference="21" dependencies=""/>
+    <Output valueReference="23" dependencies="22"/>
+    <Output valueReference="24" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>
