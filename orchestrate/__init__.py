@@ -1,4 +1,4 @@
-"""A co-simulation master for FMI 2.0 co-simulation FMUs, built on fmpy.
+"""A co-simulation master for FMI 2.0 and FMI 3.0 co-simulation FMUs, built on fmpy.
 
 Its folders follow the data flow, each stage importing only the ones before it:
 errors, paths < fmi < scenario < run < results < validation < control, sweep < cli.

@@ -33,7 +33,7 @@ COMMANDS = {
 
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(
-        prog="orchestrate", description="Co-simulation master for FMI 2.0 FMUs (fmpy).")
+        prog="orchestrate", description="Co-simulation master for FMI 2.0 and 3.0 FMUs (fmpy).")
     sub = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module_name, help_text) in COMMANDS.items():
         module = importlib.import_module(f"orchestrate.cli.{module_name}")
