@@ -342,3 +342,34 @@ def test_arrays_are_recorded_connected_and_set_element_by_element(gain3, tmp_pat
                                    "h": {"path": str(gain3)}}}
     with pytest.raises(UserError, match=r"g\.nrows"):
         run_scenario(scenario_from_dict(structural, base_dir=tmp_path))
+
+
+def test_validate_sweep_and_ssp_take_fmi3_fmus(gain3, tmp_path):
+    """The commands around `run` take a system with an FMI 3.0 FMU: an SSP package of it
+    runs to the same bytes, `validate` compares it with a reference (its own earlier
+    result), `sweep --workers 0` varies one of its parameters."""
+    data = {**_alone(gain3), "output": {"plot": False}}
+    scenario = helpers.write_scenario(tmp_path, data, "g")
+    assert helpers.cli("run", str(scenario), "--out", "plain", cwd=tmp_path).returncode == 0
+    proc = helpers.cli("export-ssp", str(scenario), "-o", "g.ssp", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    proc = helpers.cli("run", "g.ssp", "--no-plot", "--out", "ssp", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "ssp" / "g.csv").read_bytes() == (tmp_path / "plain" / "g.csv").read_bytes()
+    (tmp_path / "ref.csv").write_bytes((tmp_path / "plain" / "g.csv").read_bytes())
+    checked = helpers.write_scenario(tmp_path, {**data, "validation": {
+        "reference": "ref.csv", "signals": ["g.y", "g.x", "g.no"]}}, "v")
+    proc = helpers.cli("validate", str(checked), "--no-plot", "--out", "v", cwd=tmp_path)
+    assert proc.returncode == 0 and "3 of 3 signals within tolerance" in proc.stdout
+    sweep = tmp_path / "sw.yaml"
+    sweep.write_text("base: g.yaml\ngrid:\n  g.k: [1.0, 2.0]\nmetrics:\n"
+                     "  - {name: y_rms, kind: rms_error, signal: g.y, reference: g.u,"
+                     " start: 0.0, end: 1.0}\noutput: {parquet: false, plot: false}\n",
+                     encoding="utf-8")
+    proc = helpers.cli("sweep", str(sweep), "--workers", "0", "--out", "sw", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    table = (tmp_path / "sw" / "sw.csv").read_text(encoding="utf-8").splitlines()
+    rows = [line.split(",") for line in table[1:]]
+    assert table[0] == "run,g.k,y_rms,status,error" and [r[3] for r in rows] == ["ok", "ok"]
+    # y = k u (one step late): the error of y against u grows with k
+    assert [float(r[1]) for r in rows] == [1.0, 2.0] and float(rows[1][2]) > float(rows[0][2])
