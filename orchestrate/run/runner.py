@@ -133,6 +133,7 @@ def simulate(system: System, live: Instances,
     every FMI call of the run: initialisation, the steps, the last row; loop/sequence.py)
     -> the instances terminated (system.py) -> the recorder's rows (recorder.py) -> the
     result."""
+    bar = _progress(system, progress)
     plan = build_plan(system, live, overrides)
     stage = LoopRun(plan, loop)
     failure: FmuFailure | None = None
@@ -141,7 +142,6 @@ def simulate(system: System, live: Instances,
     k, begun = 0, False   # where the run stopped: before macro step k, or inside it (begun)
     paced = [0]           # macro steps completed, for the pacer
     wall = time.perf_counter()
-    bar = _progress(system, progress)
 
     def paced_step(n: int) -> None:
         bar.update(n)
