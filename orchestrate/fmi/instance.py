@@ -71,6 +71,8 @@ class EventCalls:
     next_defined: ctypes.c_bool
     next_time: ctypes.c_double
     reached: ctypes.c_double            # where the step ended (its lastSuccessfulTime)
+    changed: tuple[ctypes.c_bool, ...] = ()   # the update's other outputs: kept alive with
+                                              # the pointers to them the FMU writes through
 
 
 @dataclass(frozen=True)

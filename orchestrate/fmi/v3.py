@@ -193,7 +193,7 @@ class Slave(Instance):
                 leave=_raw(dll, "fmi3EnterStepMode"),
                 update_pointers=_pointers(again, stop, nominals, values, defined, next_time),
                 needed=self._event, again=again, terminate=stop, next_defined=defined,
-                next_time=next_time, reached=self._last)
+                next_time=next_time, reached=self._last, changed=(nominals, values))
         self._experiment: tuple[float | None, float, float] = (None, 0.0, 0.0)
 
     def call_name(self, function: str) -> str:

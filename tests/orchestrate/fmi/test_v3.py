@@ -373,3 +373,18 @@ def test_validate_sweep_and_ssp_take_fmi3_fmus(gain3, tmp_path):
     assert table[0] == "run,g.k,y_rms,status,error" and [r[3] for r in rows] == ["ok", "ok"]
     # y = k u (one step late): the error of y against u grows with k
     assert [float(r[1]) for r in rows] == [1.0, 2.0] and float(rows[1][2]) > float(rows[0][2])
+
+
+def test_an_event_mode_fmu_with_a_step_multiple_in_a_system(events3, gain3, tmp_path):
+    """Events3 (event mode, every 3rd macro step) feeds Gain3: both loops agree in both
+    algorithms, and g.no = 3 * the time events e counted when g stepped (this also caught
+    an update output written through a pointer to freed memory)."""
+    data = {"fmus": {"e": {"path": str(events3), "step_multiple": 3},
+                     "g": {"path": str(gain3)}},
+            "connections": ["e.n -> g.ni"], "stimuli": {"e.u": 1.0},
+            "experiment": {"stop": 1.0, "step": H}}
+    for algorithm in ("gauss-seidel", "jacobi"):
+        rows = read_csv(_both({**data, "algorithm": algorithm}, tmp_path, algorithm).csv)
+        assert list(rows["g.no"][1:]) == list(3 * rows["g.ni"][:-1])
+        assert rows["e.n"][-1] == 4 and list(rows["g.modeout"]) == [2] * len(rows)
+        assert list(rows["g.vb[2]"]) == [4.0] * len(rows)      # va start 1 2 3, untouched
