@@ -6,25 +6,25 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
 * ``fmi3InstantiateCoSimulation`` with ``eventModeUsed`` when the FMU has event mode (then
   ``Instance.events``: after exit of initialisation, and after a step that needs it or that
   reached ``nextEventTime``, Event Mode, ``fmi3UpdateDiscreteStates`` until no update is
-  needed, Step Mode; the step loops emit the same, orchestrate.run.algorithms) and
-  ``earlyReturnAllowed = false`` (an FMU that might return early from a step must not), no
-  intermediate update; the instance
-  environment tells the instances apart in the logger callback (fmpy's
-  ``FMU3Slave.instantiate`` passes none, so the call is made here).
+  needed, Step Mode; the step loops emit the same, orchestrate.run.algorithms), with
+  ``earlyReturnAllowed = false`` (an FMU that might return early from a step must not) and
+  no intermediate update; the instance environment tells the instances apart in the
+  logger callback (fmpy's ``FMU3Slave.instantiate`` passes none, so the call is made here).
 * The tolerance, start and stop time go to ``fmi3EnterInitializationMode`` (there is no
   setupExperiment in FMI 3.0); after ``fmi3ExitInitializationMode`` the instance is in Step
-  Mode.
+  Mode (with event mode: after the first update).
 * In the step loop, as for FMI 2.0, the C functions of the library fmpy loaded
   (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
   ``fmi3GetInt32``, ``fmi3GetBoolean``, ``fmi3GetFloat32``, ``fmi3GetInt8`` ... and the sets
-  (each also takes the number of values: ``Version.values_counted``; a Boolean, Float32, Int8,
-  UInt8, Int16 or UInt16 goes through an array of its C type next to the bus:
-  ``Version.scratch_types``) and ``fmi3DoStep`` with its four
-  output arguments (``Instance.step_pointers``). A step that sets ``terminateSimulation``
-  ends the run as a requested termination does (``terminate_flag``).
-* Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16 (as Integer) and Boolean
-  variables are recorded, connected and stimulated; String variables set as parameters and
-  start values; UInt32, Int64, UInt64, Enumeration, Binary are not used.
+  (each also takes the number of values: ``Version.values_counted``; a Boolean, Float32,
+  Int8, UInt8, Int16, UInt16 or Enumeration goes through an array of its C type next to the
+  bus: ``Version.scratch_types``) and ``fmi3DoStep`` with its four output arguments
+  (``Instance.step_pointers``). A step that sets ``terminateSimulation`` ends the run as a
+  requested termination does (``terminate_flag``).
+* Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
+  and Boolean variables, and the elements of arrays of them, are recorded, connected and
+  stimulated; String variables set as parameters and start values; UInt32, Int64, UInt64,
+  Binary and clocks are not used.
 """
 
 from __future__ import annotations
