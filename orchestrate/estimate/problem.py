@@ -21,7 +21,7 @@ from orchestrate.control.target import Target, target
 from orchestrate.errors import Location, UserError, close_matches
 from orchestrate.estimate.data import read_table
 from orchestrate.estimate.spec import EstimationFile, ExperimentSpec
-from orchestrate.fmi.fmu_io import Variable
+from orchestrate.fmi.description import Variable
 from orchestrate.fmi.names import REAL
 from orchestrate.run.system import System, build_system
 from orchestrate.scenario.load import load_scenario

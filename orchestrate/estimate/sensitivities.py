@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from orchestrate.control.evaluator import EvaluationError, Evaluator, Interface, SetValues
 from orchestrate.estimate.kernel import IntegrationFailed, Native, Trajectory, integrate
-from orchestrate.fmi.fmu_io import FmuModel, Variable
+from orchestrate.fmi.description import FmuModel, Variable
 
 FloatArray = NDArray[np.float64]
 PARAMETER_STEP = float(np.finfo(float).eps) ** (1.0 / 3.0)

@@ -8,21 +8,20 @@ user sees which FMU, which library and why, not a traceback from inside fmpy:
   ``binaries/linux64``, is named as such);
 * it loads (the dynamic loader's reason otherwise, e.g. a missing dependency);
 * it exports every FMI function fmpy binds when it loads an FMU of that kind (named when
-  missing). The library is unloaded again after the check; fmpy loads it afresh.
+  missing; the version module, orchestrate.fmi.v2 or v3, says which). The library is
+  unloaded again after the check; fmpy loads it afresh.
 """
 
 from __future__ import annotations
 
 import _ctypes
 import ctypes
-import inspect
 import platform
 import struct
 import sys
 from pathlib import Path
 
 import fmpy
-from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 from orchestrate.errors import Location, UserError
 
@@ -38,12 +37,6 @@ _MACHO = {b"\xcf\xfa\xed\xfe", b"\xce\xfa\xed\xfe", b"\xca\xfe\xba\xbe", b"\xfe\
 
 class BinaryError(UserError):
     """The FMU's library cannot be used here: names the FMU, the library and the reason."""
-
-
-def required_functions(cosimulation: bool) -> list[str]:
-    """The FMI 2.0 functions fmpy looks up when it loads an FMU of the kind."""
-    cls = FMU2Slave if cosimulation else FMU2Model
-    return sorted(name for name, _ in inspect.getmembers(cls) if name.startswith("fmi2"))
 
 
 def _kind(header: bytes) -> str:
@@ -64,9 +57,10 @@ _NAMES = {"ELF": "a Linux/ELF shared library", "PE": "a Windows DLL (PE)",
 
 
 def header_problem(header: bytes, fmi_platform: str, machine: str) -> str | None:
-    """Why a library with this header cannot be loaded on fmi_platform (linux64, win64,
-    darwin64, ...) on this machine (platform.machine()), or None."""
-    family = next((v for k, v in _EXPECTED.items() if fmi_platform.startswith(k)), None)
+    """Why a library with this header cannot be loaded on fmi_platform (FMI 2.0: linux64,
+    win64, darwin64, ...; FMI 3.0: x86_64-linux, x86_64-windows, ...) on this machine
+    (platform.machine()), or None."""
+    family = next((v for k, v in _EXPECTED.items() if k in fmi_platform), None)
     kind = _kind(header)
     if family is None:
         return None
@@ -75,7 +69,8 @@ def header_problem(header: bytes, fmi_platform: str, machine: str) -> str | None
         if kind == "unknown":
             described += f" (it starts with {header[:4]!r})"
         return f"is {described}, not {family[1]}"
-    bits = 32 if fmi_platform.endswith("32") else 64
+    bits = 32 if fmi_platform.endswith("32") or fmi_platform.startswith(("x86-", "i686-")) \
+        else 64
     if kind == "ELF":
         if len(header) < 20:
             return "is a truncated ELF file"
@@ -110,11 +105,11 @@ def _unload(dll: ctypes.CDLL) -> None:
         _ctypes.dlclose(handle)  # type: ignore[attr-defined]
 
 
-def check_library(fmu: Path, folder: Path, model_identifier: str, cosimulation: bool,
-                  fmi_platform: str | None = None) -> None:
-    """BinaryError unless the library of the FMU extracted into folder exists, is built for
-    this platform and machine, loads, and exports every function fmpy needs."""
-    fmi_platform = fmi_platform or fmpy.platform
+def check_library(fmu: Path, folder: Path, model_identifier: str, fmi_platform: str,
+                  functions: list[str], api: str, cosimulation: bool) -> None:
+    """BinaryError unless the library of the FMU extracted into folder (in
+    binaries/<fmi_platform>/) exists, is built for this platform and machine, loads, and
+    exports every one of functions (those of the api, e.g. "FMI 2.0", that fmpy binds)."""
     shown = f"binaries/{fmi_platform}/{model_identifier}{fmpy.sharedLibraryExtension}"
     library = folder / shown
     where = Location(fmu)
@@ -137,15 +132,14 @@ def check_library(fmu: Path, folder: Path, model_identifier: str, cosimulation: 
         raise BinaryError(f"FMU {fmu.name}: the library {shown} does not load: {exc}",
                           where, rebuild + " (and the libraries it needs installed)") from None
     try:
-        missing = [name for name in required_functions(cosimulation)
-                   if not hasattr(dll, name)]
+        missing = [name for name in functions if not hasattr(dll, name)]
     finally:
         _unload(dll)
     if missing:
         raise BinaryError(f"FMU {fmu.name}: the library {shown} does not export "
-                          f"{len(missing)} FMI 2.0 function{'s' if len(missing) > 1 else ''}: "
+                          f"{len(missing)} {api} function{'s' if len(missing) > 1 else ''}: "
                           f"{', '.join(missing)}", where,
-                          "export the FMU with the whole FMI 2.0 "
+                          f"export the FMU with the whole {api} "
                           f"{'co-simulation' if cosimulation else 'Model Exchange'} API "
-                          "(every function of fmi2Functions.h, even those that only return "
-                          "fmi2Error)")
+                          "(every function of its header, even those that only return an "
+                          "error)")

@@ -114,8 +114,8 @@ class LoopWriter:
 
     # ---- the vocabulary of the emitters -------------------------------------------------
 
-    time = "t_c"          # the start of the macro step, as the fmi2DoStep argument
-    true = "true"         # fmi2True, as an FMI call argument
+    time = "t_c"          # the start of the macro step, as the step's argument
+    true = "true"         # the C true, as an FMI call argument
     one_by_one = False    # True: sets always copy their values one by one (no gathers)
 
     @staticmethod
@@ -145,6 +145,37 @@ class LoopWriter:
         self.add(indent + 1, f"if s > {int(FAILED_ABOVE)}:")
         self.add(indent + 2, f"raise StepFailed({index}, {name!r}, s, k)")
         self.add(indent + 1, f"WARNINGS[{index}][{name!r}] += 1")
+
+    def stop_if(self, indent: int, index: int, name: str, flag_name: str, flag: object,
+                status: int) -> None:
+        """Stop the loop as a call of instance `index` that returned `status` when the
+        C bool `flag` (a ctypes.c_bool the FMU set through a step argument) is true."""
+        flag_name = self.bind(flag_name, flag)
+        self.add(indent, f"if {flag_name}.value:")
+        self.add(indent + 1, f"raise StepFailed({index}, {name!r}, {status}, k)")
+
+    def value(self, name: str, obj: object) -> str:
+        """The value of a ctypes scalar (c_bool, c_double) the FMU writes through a pointer
+        argument, as an expression."""
+        return f"{self.bind(name, obj)}.value"
+
+    def repeat(self, indent: int) -> int:
+        """What follows at indent + 1 runs again and again, until ``until_not`` stops it."""
+        self.add(indent, "while True:")
+        return indent + 1
+
+    def until_not(self, indent: int, condition: str) -> None:
+        """Inside ``repeat``: leave the repetition when condition is false."""
+        self.add(indent, f"if not ({condition}):")
+        self.add(indent + 1, "break")
+
+    @staticmethod
+    def all_of(*conditions: str) -> str:
+        return " and ".join(f"({c})" for c in conditions)
+
+    @staticmethod
+    def absolute(x: str) -> str:
+        return f"abs({x})"
 
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""

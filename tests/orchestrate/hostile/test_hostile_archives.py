@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from orchestrate.fmi import archive, binary
+from orchestrate.fmi import archive, v2
 from tests.orchestrate.hostile.corpus import (
     LIBRARY,
     elf_header,
@@ -183,7 +183,7 @@ def test_libraries_that_are_none_or_of_another_machine(
 def test_a_library_without_the_fmi_functions(tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str],
                                              warner: Path) -> None:
-    have = [f for f in binary.required_functions(True) if f not in (
+    have = [f for f in v2.required_functions(True) if f not in (
         "fmi2CancelStep", "fmi2GetStringStatus", "fmi2SetRealInputDerivatives")]
     library = partial_library(tmp_path, have)
     fmu = rebuilt(warner, tmp_path / "partial.fmu", replace={LIBRARY: library})
