@@ -248,8 +248,13 @@ def test_event_mode_time_and_state_events_by_hand_and_against_fmpy(events3, tmp_
 def test_an_update_that_terminates_ends_the_run_at_the_step(events3, tmp_path):
     result = _both(_events(events3, max_m=1), tmp_path, "stop")
     assert result.status == "terminated" and result.termination is not None
-    assert result.termination.time == pytest.approx(0.49)   # the step that reached x = 0.5
-    assert read_csv(result.csv)["time"][-1] == pytest.approx(0.49)
+    # the step that reached x = 0.5 was completed (its last successful time is 0.5), then the
+    # update at that event ended the simulation: the result's last row is at 0.5, where by
+    # hand x = t = 0.5 (u = 1), as for a requested termination after a completed step
+    assert result.termination.time == pytest.approx(0.5)
+    rows = read_csv(result.csv)
+    assert rows["time"][-1] == pytest.approx(0.5) and rows["time"][-2] == pytest.approx(0.49)
+    assert rows["e.x"][-1] == pytest.approx(0.5)
 
 
 def test_float32_and_small_integers_travel_exactly_and_connect_only_without_loss(gain3,
