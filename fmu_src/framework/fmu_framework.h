@@ -156,7 +156,11 @@ FmuStatus model_do_step(FmuInstance *inst, ModelData *d, double t, double h);
    update the discrete states and say when the next time event is (*next_defined = 0: none);
    a model that changes continuous states here calls fmu_continuous_states_changed.
    The continuous states are the model's variables listed in fmu_state_vr; the framework
-   reads their derivatives from the variables in fmu_derivative_vr after model_calculate. */
+   reads their derivatives from the variables in fmu_derivative_vr after model_calculate.
+   Model Exchange state events: the event indicators are the variables the table's
+   [model_exchange] event_indicators names (fmu_event_indicator_vr, in order;
+   MODEL_NUMBER_OF_EVENT_INDICATORS of them), which model_calculate computes;
+   fmi2/fmi3GetEventIndicators read them after it. What happens at an event is applied here. */
 FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *next_defined,
                               double *next_time);
 
@@ -168,13 +172,6 @@ FmuStatus model_directional_derivative(FmuInstance *inst, ModelData *d,
                                         const FmuValueReference unknown[], size_t n_unknown,
                                         const FmuValueReference known[], size_t n_known,
                                         const double dv_known[], double dv_unknown[]);
-#endif
-
-#if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
-/* Model Exchange state events: the event indicators at the current values, after
-   model_calculate (the framework's fmi2/fmi3GetEventIndicators); what happens at an event
-   is applied in model_event_update. */
-void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[]);
 #endif
 
 #endif

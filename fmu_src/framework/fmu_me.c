@@ -1,6 +1,8 @@
 /* Model Exchange: time, continuous states and their derivatives, event and continuous-time
-   mode (the shared logic, then the fmi2 entry points). The continuous states are ordinary model variables (fmu_state_vr), their derivatives
-   the der(x) variables (fmu_derivative_vr) that model_calculate brings up to date. */
+   mode (the shared logic, then the fmi2 entry points). The continuous states are ordinary
+   model variables (fmu_state_vr), their derivatives the der(x) variables (fmu_derivative_vr)
+   and the event indicators the variables the table names (fmu_event_indicator_vr), both
+   brought up to date by model_calculate. */
 #include <math.h>
 #include <string.h>
 
@@ -106,8 +108,13 @@ FmuStatus fmu_get_event_indicators(FmuInstance *inst, double indicators[], size_
         return FMU_ERROR;
     }
 #if MODEL_NUMBER_OF_EVENT_INDICATORS > 0
-    fmu_update_calculated(inst);
-    model_event_indicators(inst, &inst->s.data, indicators);
+    {
+        size_t i;
+        fmu_update_calculated(inst);
+        for (i = 0; i < ni; i++) {
+            indicators[i] = real_of(inst, fmu_event_indicator_vr[i]);
+        }
+    }
 #endif
     return FMU_OK;
 }

@@ -236,11 +236,19 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     state_of(v, x);
     u[0] = v->u1;
     u[1] = v->u2;
+    /* the event indicators (fmu_event_indicator_vr: the framework's GetEventIndicators
+       reads them): without stops 1.0, never an event; in flight the distances to the stops */
+    v->stop_lower_indicator = v->end_stops ? v->theta - v->theta_min : 1.0;
+    v->stop_upper_indicator = v->end_stops ? v->theta_max - v->theta : 1.0;
     if (v->end_stops && d->on_stop != 0) {
-        /* resting: theta at the stop and dtheta = 0 in the equations, both held */
+        /* resting: theta at the stop and dtheta = 0 in the equations, both held; the
+           indicator of that stop is the acceleration into it, the other one the span */
         StopContext c;
+        double into;
         stop_context(d, &c);
-        (void)resting_derivatives(&c, d->on_stop, x, dx);
+        into = (double)d->on_stop * resting_derivatives(&c, d->on_stop, x, dx);
+        v->stop_lower_indicator = d->on_stop < 0 ? into : v->theta_max - v->theta_min;
+        v->stop_upper_indicator = d->on_stop > 0 ? into : v->theta_max - v->theta_min;
         x[HELI_THETA] = stop_angle(&c, d->on_stop);
         x[HELI_DTHETA] = 0.0;
     } else {
@@ -421,28 +429,6 @@ FmuStatus model_event_update(FmuInstance *inst, ModelData *d, double t, int *nex
         }
     }
     return FMU_OK;
-}
-
-void model_event_indicators(FmuInstance *inst, const ModelData *d, double indicators[])
-{
-    StopContext c;
-    double x[HELI_N_STATES], dx[HELI_N_STATES], into;
-    (void)inst;
-    if (!d->v.end_stops) {
-        indicators[0] = 1.0; /* no stops: never an event */
-        indicators[1] = 1.0;
-        return;
-    }
-    if (d->on_stop == 0) {
-        indicators[0] = d->v.theta - d->v.theta_min;
-        indicators[1] = d->v.theta_max - d->v.theta;
-        return;
-    }
-    stop_context(d, &c);
-    state_of(&d->v, x);
-    into = (double)d->on_stop * resting_derivatives(&c, d->on_stop, x, dx);
-    indicators[0] = d->on_stop < 0 ? into : d->v.theta_max - d->v.theta_min;
-    indicators[1] = d->on_stop > 0 ? into : d->v.theta_max - d->v.theta_min;
 }
 
 /* Row of the Jacobian for an unknown, or -1 - i for the state x[i] (an output too). */

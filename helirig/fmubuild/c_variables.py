@@ -34,7 +34,7 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
         f"#define MODEL_N_STATES {len(iface.states)}",
         f"#define MODEL_PROVIDES_DIRECTIONAL_DERIVATIVE "
         f"{int(iface.provides_directional_derivative)}",
-        f"#define MODEL_NUMBER_OF_EVENT_INDICATORS {iface.event_indicators}",
+        f"#define MODEL_NUMBER_OF_EVENT_INDICATORS {iface.number_of_event_indicators}",
         "",
         "typedef struct {",
     ]
@@ -51,6 +51,11 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
         "   (one trailing 0, so that the arrays are not empty). */",
         "extern const FmuValueReference fmu_state_vr[MODEL_N_STATES + 1];",
         "extern const FmuValueReference fmu_derivative_vr[MODEL_N_STATES + 1];",
+        "",
+        "/* Value references of the event indicators' variables, in the order of",
+        "   GetEventIndicators (one trailing 0). */",
+        "extern const FmuValueReference",
+        "    fmu_event_indicator_vr[MODEL_NUMBER_OF_EVENT_INDICATORS + 1];",
         "",
         "/* Writes every start value into *v (calculated variables are set to 0). */",
         "void fmu_variables_set_start(ModelVariables *v);",
@@ -115,11 +120,15 @@ def c_source(iface: ModelInterface, fmi_version: int = 2) -> str:
     derivative_of = {v.derivative_of: v for v in iface.variables if v.derivative_of}
     state_vrs = [str(iface.variable(s).value_reference) for s in iface.states]
     der_vrs = [str(derivative_of[s].value_reference) for s in iface.states]
+    indicator_vrs = [str(iface.variable(n).value_reference) for n in iface.event_indicators]
     lines += ["};", "",
               "const FmuValueReference fmu_state_vr[MODEL_N_STATES + 1] = {"
               + ", ".join([*state_vrs, "0"]) + "};",
               "const FmuValueReference fmu_derivative_vr[MODEL_N_STATES + 1] = {"
-              + ", ".join([*der_vrs, "0"]) + "};"]
+              + ", ".join([*der_vrs, "0"]) + "};",
+              "const FmuValueReference "
+              "fmu_event_indicator_vr[MODEL_NUMBER_OF_EVENT_INDICATORS + 1] = {"
+              + ", ".join([*indicator_vrs, "0"]) + "};"]
     if fmi_version == 3:
         enums = [str(v.value_reference) for v in iface.variables if v.items]
         lines.append("const FmuValueReference fmu_enumeration_vr[MODEL_N_ENUMERATIONS + 1] = {"

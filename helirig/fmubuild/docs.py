@@ -34,7 +34,9 @@ def interface_markdown(interfaces: list[ModelInterface]) -> str:
              "reference 0).\n"]
     for iface in interfaces:
         exp = iface.experiment
-        events = (f"; {iface.event_indicators} event indicators (state events)"
+        events = (f"; {iface.number_of_event_indicators} event indicators (state events), the "
+                  f"variables {', '.join(f'`{n}`' for n in iface.event_indicators)} (FMI 2.0: "
+                  f"`numberOfEventIndicators`; FMI 3.0: an `<EventIndicator>` each)"
                   if iface.event_indicators else "")
         me = (f"Model Exchange: continuous states {', '.join(f'`{s}`' for s in iface.states)}"
               f"{events}."

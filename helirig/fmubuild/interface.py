@@ -163,7 +163,8 @@ class ModelInterface:
     dependencies: str | None = None         # file (in the model's source folder) of the
                                             # <ModelStructure> dependencies
     provides_directional_derivative: bool = False
-    event_indicators: int = 0               # [model_exchange] event_indicators (state events)
+    event_indicators: tuple[str, ...] = ()  # [model_exchange] event_indicators: the variables
+                                            # whose values are the state events' indicators
     capabilities: tuple[tuple[str, bool], ...] = ()   # [capabilities] entries that differ
     co_simulation: bool = True                        # False: Model Exchange only
     # [build]: the source folders besides the framework, the shared components (`uses`)
@@ -173,6 +174,11 @@ class ModelInterface:
     def capability(self, name: str) -> bool:
         """An interface attribute of CAPABILITIES, as the table sets it."""
         return dict(self.capabilities).get(name, CAPABILITIES[name])
+
+    @property
+    def number_of_event_indicators(self) -> int:
+        """FMI 2.0's numberOfEventIndicators, MODEL_NUMBER_OF_EVENT_INDICATORS of the C."""
+        return len(self.event_indicators)
 
     def variable(self, name: str) -> Variable:
         for v in self.variables:
@@ -313,6 +319,27 @@ def _state_derivatives(path: Path, raw: Any, variables: list[Variable]) -> list[
     return derivatives
 
 
+def _event_indicators(path: Path, raw: Any, variables: list[Variable]) -> tuple[str, ...]:
+    """[model_exchange] event_indicators: the names of the variables that are the event
+    indicators, in the order of fmi2/fmi3GetEventIndicators (FMI 3.0 <EventIndicator>
+    elements name them; FMI 2.0 counts them). Each is a continuous Real output or local
+    variable the model calculates (model_calculate)."""
+    if not isinstance(raw, list) or not all(isinstance(n, str) for n in raw):
+        raise _fail(path, "[model_exchange]", f"`event_indicators` must be a list of variable "
+                                              f"names, not {raw!r}")
+    by_name = {v.name: v for v in variables}
+    for name in raw:
+        v = by_name.get(name)
+        if v is None or v.type != "Real" or v.variability != "continuous" \
+                or v.causality not in ("output", "local") or v.initial != "calculated":
+            raise _fail(path, "[model_exchange]", f"event indicator {name!r} must be a "
+                                                  f"calculated continuous Real output or local "
+                                                  f"variable of the table")
+    if len(set(raw)) != len(raw):
+        raise _fail(path, "[model_exchange]", "`event_indicators` lists a variable twice")
+    return tuple(raw)
+
+
 # FMI 3.0-only keys: one line each, left out of the FMI 2.0 GUID's hash so that adding them
 # leaves the FMI 2.0 FMU unchanged.
 _FMI3_ONLY_LINE = re.compile(rb"^items[ \t]*=[^\n]*\n", re.MULTILINE)
@@ -388,11 +415,7 @@ def load_interface(path: Path) -> ModelInterface:
     if unknown:
         raise _fail(path, "[model_exchange]", f"unknown key(s) {unknown}; allowed: "
                                               f"dependencies, event_indicators, states")
-    event_indicators = me.get("event_indicators", 0)
-    if isinstance(event_indicators, bool) or not isinstance(event_indicators, int) \
-            or event_indicators < 0:
-        raise _fail(path, "[model_exchange]", f"`event_indicators` must be a count >= 0, not "
-                                              f"{event_indicators!r}")
+    event_indicators = _event_indicators(path, me.get("event_indicators", []), variables)
     derivatives = _state_derivatives(path, me.get("states", []), variables)
     dependencies = me.get("dependencies")
     if derivatives and not isinstance(dependencies, str):

@@ -118,7 +118,7 @@ def model_description_xml(iface: ModelInterface, source_files: list[str],
         "version": iface.version,
         "generationTool": GENERATION_TOOL,
         "variableNamingConvention": "flat",
-        "numberOfEventIndicators": str(iface.event_indicators),
+        "numberOfEventIndicators": str(iface.number_of_event_indicators),
     })
     interfaces = [("ModelExchange", _model_exchange_attributes(iface))]
     if iface.co_simulation:

@@ -6,9 +6,11 @@ variable `time` (value reference 0, which FMI 2.0 leaves unused): Real becomes
 Float64, Integer Int32, Boolean Boolean, and an Integer with `items` an Enumeration whose
 type <TypeDefinitions> declares (item i has value i). <ModelStructure> names value
 references (FMI 3.0) where FMI 2.0 names indices, and the instantiationToken replaces the
-GUID. SensorNoise and Controller (no continuous states, time events at their sample
-instants) have event mode in Co-Simulation; an FMU with directional derivatives also
-provides adjoint ones (the transposed product of the same Jacobian).
+GUID. The table's event indicators (state events; FMI 2.0 only counts them) are
+<EventIndicator> elements naming their variables. SensorNoise and Controller (no continuous
+states, time events at their sample instants) have event mode in Co-Simulation; an FMU with
+directional derivatives also provides adjoint ones (the transposed product of the same
+Jacobian).
 """
 
 from __future__ import annotations
@@ -165,6 +167,10 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
                 or v.causality == "calculatedParameter" or v.derivative_of is not None:
             unknown("InitialUnknown", v.name,
                     None if initial_deps is None else initial_deps[v.name])
+    for name in iface.event_indicators:
+        # no dependencies attribute: an indicator may depend on every state and input (the
+        # Helicopter's, resting on a stop, is the elevation acceleration)
+        unknown("EventIndicator", name, None)
     return _xml(root)
 
 

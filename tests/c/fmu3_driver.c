@@ -171,13 +171,17 @@ static void normal_run_me(void)
     fmi3ValueReference vr[MODEL_N_VARIABLES], out[MODEL_N_VARIABLES];
     fmi3Float64 values[MODEL_N_VARIABLES], x[MODEL_N_STATES + 1], dx[MODEL_N_STATES + 1];
     fmi3Float64 seed[MODEL_N_VARIABLES], sens[MODEL_N_VARIABLES];
+    fmi3Float64 z[MODEL_NUMBER_OF_EVENT_INDICATORS + 1], zv[MODEL_NUMBER_OF_EVENT_INDICATORS + 1];
     fmi3Boolean enter = fmi3True, stop = fmi3True;
-    size_t n_real = real_vrs(vr), n_out = 0, n = 99, i;
+    size_t n_real = real_vrs(vr), n_out = 0, n = 99, nz = 99, i;
     double t = 0.0, next;
     int k;
     expect(c != NULL, "instantiate ME");
     expect(fmi3GetNumberOfContinuousStates(c, &n) == fmi3OK && n == MODEL_N_STATES, "nx");
-    expect(fmi3GetNumberOfEventIndicators(c, &n) == fmi3OK && n == 0, "nz");
+    /* the count of the generated header, which is the modelDescription's (the same table) */
+    expect(fmi3GetNumberOfEventIndicators(c, &nz) == fmi3OK &&
+               nz == MODEL_NUMBER_OF_EVENT_INDICATORS, "nz");
+    nz = MODEL_NUMBER_OF_EVENT_INDICATORS;
     expect(fmi3GetNominalsOfContinuousStates(c, x, MODEL_N_STATES) == fmi3OK, "nominals");
     expect(fmi3EnterInitializationMode(c, fmi3False, 0.0, 0.0, fmi3False, 0.0) == fmi3OK,
            "enter init ME");
@@ -189,7 +193,10 @@ static void normal_run_me(void)
         double h = t + 0.005 >= next ? next - t : 0.005;
         expect(fmi3GetContinuousStates(c, x, MODEL_N_STATES) == fmi3OK, "get x");
         expect(fmi3GetContinuousStateDerivatives(c, dx, MODEL_N_STATES) == fmi3OK, "get dx");
-        expect(fmi3GetEventIndicators(c, NULL, 0) == fmi3OK, "event indicators");
+        expect(fmi3GetEventIndicators(c, z, nz) == fmi3OK, "event indicators");
+        /* they are the values of the variables the <EventIndicator> elements name */
+        expect(fmi3GetFloat64(c, fmu_event_indicator_vr, nz, zv, nz) == fmi3OK &&
+                   memcmp(z, zv, nz * sizeof(z[0])) == 0, "event indicators are variables");
         for (i = 0; i < MODEL_N_STATES; i++) {
             x[i] += h * dx[i];
         }
@@ -316,6 +323,21 @@ static void misuse(void)
     update(c);
     fmi3EnterContinuousTimeMode(c);
     expect(fmi3CompletedIntegratorStep(c, 1, NULL, &a) == fmi3Error, "NULL flags");
+    fmi3Reset(c);
+    fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0);
+    fmi3ExitInitializationMode(c);
+    update(c);
+    fmi3EnterContinuousTimeMode(c);
+    expect(fmi3GetEventIndicators(c, NULL, MODEL_NUMBER_OF_EVENT_INDICATORS) ==
+               (MODEL_NUMBER_OF_EVENT_INDICATORS ? fmi3Error : fmi3OK),
+           "NULL event indicators");
+    fmi3Reset(c);
+    fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0);
+    fmi3ExitInitializationMode(c);
+    update(c);
+    fmi3EnterContinuousTimeMode(c);
+    expect(fmi3GetEventIndicators(c, values, MODEL_NUMBER_OF_EVENT_INDICATORS + 1) == fmi3Error,
+           "wrong number of event indicators");
     fmi3Reset(c);
     fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0);
     expect(fmi3GetDirectionalDerivative(c, bad_vr, 2, bad_vr, 2, values, 2, values, 2) ==

@@ -1,7 +1,8 @@
 """The end stops of Helicopter.fmu (docs/model.md#end-stops) against the independent
 reference model with the same semantics (helirig.reference.stops.simulate_with_stops, scipy
-DOP853 with terminal events), closed forms and conservation laws; and end_stops = false
-bit for bit as before the stops existed."""
+DOP853 with terminal events), closed forms and conservation laws; end_stops = false bit for
+bit as before the stops existed; and the FMI 3.0 Helicopter (its event indicators declared as
+<EventIndicator> elements) bit for bit the FMI 2.0 one through the impacts."""
 
 from __future__ import annotations
 
@@ -18,9 +19,9 @@ import numpy as np
 import pytest
 from fmpy import platform, simulate_fmu
 from fmpy.fmi2 import fmi2Error, fmi2EventInfo, fmi2OK
-from support import LoadedFmu, load, set_values
+from support import LoadedFmu, load, load3, set_values
 
-from helirig.reference.model import STATE_NAMES, Params, lumped, potential_energy
+from helirig.reference.model import STATE_NAMES, Params, lumped, potential_energy, rhs
 from helirig.reference.stops import StopRun, Stops, simulate_with_stops
 
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "end_stops_off_golden.json"
@@ -338,3 +339,92 @@ def test_without_stops_every_bit_is_as_before(helicopter_fmu, case):
     got = np.column_stack([res[n] for n in ["time", *c["columns"]]])
     assert got.shape == expected.shape
     assert np.array_equal(got, expected)
+
+
+# ---- FMI 3.0 ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+@pytest.mark.parametrize("corrected", [False, True])
+@pytest.mark.parametrize("e", [0.0, 0.8])
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_fmi3_fmu_equals_the_fmi2_fmu_through_the_impacts(fmus, fmus3, scenario, e, corrected,
+                                                          interface):
+    """The FMI 3.0 Helicopter in fmpy's FMI 3.0 Co-Simulation and Model Exchange loops (the
+    latter finds the state events through the two <EventIndicator> variables): every sample
+    of every state, on_stop, stop_impacts and E bit for bit the FMI 2.0 FMU's in fmpy's FMI 2.0
+    loops, with several impacts; and, as the 2.0 FMU, within 1e-6 of the reference."""
+    ref = reference(scenario, e, corrected)
+    res2 = _run(fmus["Helicopter"], scenario, e, corrected, interface)
+    res3 = _run(fmus3["Helicopter"], scenario, e, corrected, interface)
+    assert res3.dtype == res2.dtype and res3.shape == res2.shape == (len(TIMES),)
+    differ = [n for n in res2.dtype.names if res3[n].tobytes() != res2[n].tobytes()]
+    assert not differ, f"FMI 3.0 differs from FMI 2.0 in {differ}"
+    assert ref.impacts[-1] >= (1 if e == 0.0 else 5)            # several impacts
+    np.testing.assert_array_equal(res3["stop_impacts"], ref.impacts)
+    np.testing.assert_array_equal(res3["on_stop"], ref.on_stop)
+    x = np.column_stack([res3[n] for n in STATES])
+    assert float(np.max(np.abs(x - ref.x))) <= 1e-6
+
+
+def test_fmi3_model_exchange_events_and_indicators(fmus3):
+    """fmi3GetEventIndicators: the values of the variables the <EventIndicator> elements name
+    (stop_lower_indicator, stop_upper_indicator), 1.0 without stops, the distances to the
+    stops in flight, resting the acceleration into the stop (the reference's -ddtheta) and
+    the span; fmi3UpdateDiscreteStates applies the impact and the rest and reports
+    valuesOfContinuousStatesChanged."""
+    loaded = load3(fmus3["Helicopter"])
+    fmu = loaded.model()
+    named = [u.variable.name for u in loaded.md.eventIndicators]
+    assert named == ["stop_lower_indicator", "stop_upper_indicator"]
+    z = (ctypes.c_double * 2)()
+
+    def indicators() -> list[float]:
+        assert fmu.dll.fmi3GetEventIndicators(fmu.component, z, 2) == 0
+        assert list(z) == fmu.getFloat64([loaded.vr[n] for n in named])
+        return list(z)
+
+    def start(values: dict[str, Any]) -> None:
+        fmu.reset()
+        fmu.enterInitializationMode(startTime=0.0)
+        for name, value in values.items():
+            loaded.put(fmu, name, value)
+        fmu.exitInitializationMode()
+        fmu.updateDiscreteStates()
+        fmu.enterContinuousTimeMode()
+
+    def event() -> bool:
+        fmu.enterEventMode()
+        changed = fmu.updateDiscreteStates()[3]
+        fmu.enterContinuousTimeMode()
+        return changed
+
+    def on_stop_and_impacts() -> list[int]:
+        return fmu.getInt32([loaded.vr["stop_impacts"], loaded.vr["on_stop"]])
+
+    try:
+        start({})
+        assert indicators() == [1.0, 1.0]
+        start({"end_stops": True, "theta": 0.1})
+        assert indicators() == [0.1 - -0.98, 0.9 - 0.1]
+        # arriving at the lower stop at -2 rad/s with e = 0.5: impact, then free at +1 rad/s
+        start({"end_stops": True, "restitution": 0.5, "theta": -0.5})
+        fmu.setContinuousStates((ctypes.c_double * 6)(0.0, 0.0, -0.98 - 1e-12, -2.0, 0.0, 0.0), 6)
+        assert indicators()[0] < 0
+        assert event()
+        state = (ctypes.c_double * 6)()
+        fmu.getContinuousStates(state, 6)
+        assert (state[2], state[3]) == (-0.98, 1.0)
+        assert on_stop_and_impacts() == [1, 0]
+        # arriving slowly: it rests; the lower indicator is the acceleration into the stop
+        fmu.setContinuousStates((ctypes.c_double * 6)(0.0, 0.3, -0.98, -1e-3, 0.0, 0.0), 6)
+        assert event()
+        assert on_stop_and_impacts() == [2, -1]
+        lower, upper = indicators()
+        ddtheta = rhs(0.0, [0.0, 0.3, -0.98, 0.0, 0.0, 0.0], 0.0, 0.0, Params())[3]
+        assert lower == pytest.approx(-ddtheta, rel=1e-9) and lower > 0
+        assert upper == 0.9 - -0.98
+        assert not event()                  # nothing happens: no change reported
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+        loaded.close()

@@ -828,9 +828,22 @@ def test_model_exchange_call_sequence_is_checked(loaded: Loaded3) -> None:
         count = ctypes.c_size_t(99)
         assert me.dll.fmi3GetNumberOfContinuousStates(c, ctypes.byref(count)) == OK
         assert count.value == n
+        # the count the <EventIndicator> elements declare (the Helicopter's two end stops)
+        nz = loaded.md.numberOfEventIndicators
+        assert nz == (2 if loaded.md.modelName == "Helicopter" else 0)
         assert me.dll.fmi3GetNumberOfEventIndicators(c, ctypes.byref(count)) == OK
-        assert count.value == 0
+        assert count.value == nz
         assert me.dll.fmi3EnterContinuousTimeMode(c) == OK
+        z = (ctypes.c_double * 3)()
+        assert me.dll.fmi3GetEventIndicators(c, z, nz + 1) == ERROR
+        assert f"has {nz + 1} elements" in _last_error(loaded)
+        me.dll.fmi3Reset(c)
+        _init(me)
+        assert me.dll.fmi3EnterContinuousTimeMode(c) == OK
+        assert me.dll.fmi3GetEventIndicators(c, z, nz) == OK
+        # the indicators are the values of the variables the elements name
+        named = [u.variable.valueReference for u in loaded.md.eventIndicators]
+        assert list(z)[:nz] == me.getFloat64(named)
         assert me.dll.fmi3SetTime(c, -1.0) == ERROR
         assert "before the start time" in _last_error(loaded)
     finally:

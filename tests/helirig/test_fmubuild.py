@@ -125,14 +125,27 @@ def test_fmi3_table_keys_are_checked(tmp_path: Path, old: str, new: str, message
     assert message in str(info.value)
 
 
+_INDICATORS = 'event_indicators = ["stop_lower_indicator", "stop_upper_indicator"]'
+
+
 @pytest.mark.parametrize(("old", "new", "message"), [
     ('states = ["phi",', 'states = ["nope", "phi",',
      "[model_exchange]: state 'nope' must be a continuous Real output or local variable"),
     ('states = ["phi",', 'states = ["u1", "phi",', "state 'u1' must be"),
     ('dependencies = "dependencies.json"', '', "needs `dependencies`"),
     ('[model_exchange]', '[model_exchange]\nevents = 1', "unknown key(s) ['events']"),
-    ('event_indicators = 2', 'event_indicators = -1', "`event_indicators` must be a count"),
-    ('event_indicators = 2', 'event_indicators = true', "`event_indicators` must be a count"),
+    (_INDICATORS, 'event_indicators = 2', "`event_indicators` must be a list of variable"),
+    (_INDICATORS, 'event_indicators = true', "`event_indicators` must be a list of variable"),
+    (_INDICATORS, 'event_indicators = ["nope"]',
+     "[model_exchange]: event indicator 'nope' must be a calculated continuous Real output or "
+     "local variable"),
+    (_INDICATORS, 'event_indicators = ["on_stop"]', "event indicator 'on_stop' must be"),
+    (_INDICATORS, 'event_indicators = ["u1"]', "event indicator 'u1' must be"),
+    (_INDICATORS, 'event_indicators = ["theta_min"]', "indicator 'theta_min' must be"),
+    (_INDICATORS, 'event_indicators = ["theta"]', "event indicator 'theta' must be"),
+    (_INDICATORS, 'event_indicators = ["der(theta)"]', "indicator 'der(theta)' must be"),
+    (_INDICATORS, 'event_indicators = ["stop_lower_indicator", "stop_lower_indicator"]',
+     "`event_indicators` lists a variable twice"),
     ('provides_directional_derivative = true', 'provides_directional_derivative = "yes"',
      "must be true or false"),
 ])
@@ -179,16 +192,44 @@ def test_check_generated_flag() -> None:
 
 
 def test_event_indicators_reach_the_xml_and_the_c_header() -> None:
-    """[model_exchange] event_indicators: numberOfEventIndicators in modelDescription.xml (an
-    attribute of fmiModelDescription in FMI 2.0) and MODEL_NUMBER_OF_EVENT_INDICATORS in the
-    generated header; a table without it declares none."""
-    from helirig.fmubuild.c_variables import c_header
-    from helirig.fmubuild.model_description import model_description_xml
+    """[model_exchange] event_indicators names the indicators' variables: FMI 2.0 counts them
+    (numberOfEventIndicators, an attribute of fmiModelDescription), FMI 3.0 has an
+    <EventIndicator> per variable in <ModelStructure>, in the table's order; the generated C
+    has their count and value references; a table without the key declares none."""
+    import xml.etree.ElementTree as ET
+
+    from helirig.fmubuild.c_variables import c_header, c_source
+    from helirig.fmubuild.model_description3 import model_description3_xml
 
     heli = load_interface(INTERFACE_DIR / "Helicopter.toml")
     controller = load_interface(INTERFACE_DIR / "Controller.toml")
-    assert (heli.event_indicators, controller.event_indicators) == (2, 0)
+    names = ("stop_lower_indicator", "stop_upper_indicator")
+    assert (heli.event_indicators, controller.event_indicators) == (names, ())
+    assert (heli.number_of_event_indicators, controller.number_of_event_indicators) == (2, 0)
+    # appended to the table: the value references before them stay (stop_impacts was 46)
+    vrs = [heli.variable(n).value_reference for n in names]
+    assert heli.variable("stop_impacts").value_reference == 46 and vrs == [47, 48]
     assert "#define MODEL_NUMBER_OF_EVENT_INDICATORS 2\n" in c_header(heli)
     assert "#define MODEL_NUMBER_OF_EVENT_INDICATORS 0\n" in c_header(controller)
-    xml = model_description_xml(controller, []).decode()
-    assert 'numberOfEventIndicators="0"' in xml
+    for version in (2, 3):
+        assert ("fmu_event_indicator_vr[MODEL_NUMBER_OF_EVENT_INDICATORS + 1] = {47, 48, 0};"
+                in c_source(heli, version))
+        assert ("fmu_event_indicator_vr[MODEL_NUMBER_OF_EVENT_INDICATORS + 1] = {0};"
+                in c_source(controller, version))
+    deps, where = load_dependencies(heli)
+    root2 = ET.fromstring(model_description_xml(heli, [], deps, where))
+    assert root2.get("numberOfEventIndicators") == "2"
+    assert 'numberOfEventIndicators="0"' in model_description_xml(controller, []).decode()
+    root3 = ET.fromstring(model_description3_xml(heli, deps, where))
+    assert root3.get("numberOfEventIndicators") is None
+    structure = root3.find("ModelStructure")
+    assert structure is not None
+    assert [e.attrib for e in structure.findall("EventIndicator")] == [
+        {"valueReference": str(vr)} for vr in vrs]
+    assert [e.tag for e in structure][-2:] == ["EventIndicator", "EventIndicator"]
+    by_vr = {v.get("valueReference"): v for v in root3.find("ModelVariables") or []}
+    for vr, name in zip(vrs, names, strict=True):
+        assert by_vr[str(vr)].tag == "Float64" and by_vr[str(vr)].get("name") == name
+        assert by_vr[str(vr)].get("variability") == "continuous"
+    structure3 = ET.fromstring(model_description3_xml(controller)).find("ModelStructure")
+    assert structure3 is not None and structure3.findall("EventIndicator") == []
