@@ -91,6 +91,19 @@ class Variable:
 
 
 @dataclass(frozen=True)
+class Clock:
+    """An FMI 3.0 time-based periodic clock (``<Clock>``): its interval and shift [s] as the
+    model description states them (intervalDecimal, shiftDecimal)."""
+
+    name: str
+    vr: int
+    causality: str                 # input (the master activates it) or output
+    interval_variability: str      # constant, fixed or tunable
+    interval: float
+    shift: float = 0.0
+
+
+@dataclass(frozen=True)
 class Declared:
     """What a model description declares about the values of one variable."""
 
@@ -149,6 +162,7 @@ class FmuModel:
     """FMI 3.0 array variable -> its elements' names (a[1], a[2]; m[1,1], m[1,2], ...), which
     are the variables the master uses (its sizes: the dimensions' start values)."""
     structural: frozenset[str] = frozenset()   # parameters that size an array
+    clocks: tuple[Clock, ...] = ()             # FMI 3.0 time-based periodic clocks
 
     @property
     def model_name(self) -> str:
@@ -311,16 +325,52 @@ def _elements(array: Variable, shape: tuple[int, ...]) -> list[Variable]:
     return out
 
 
-def _refused(md: Any) -> tuple[str, str] | None:
-    """What of an FMU the master cannot run at all (message, fix), or None."""
-    if md.fmiVersion == "2.0":
-        return None
-    clocks = [str(mv.name) for mv in md.modelVariables if str(mv.type) == "Clock"]
-    if clocks:
-        return (f"declares clocks ({', '.join(clocks)}); orchestrate runs FMI 3.0 "
-                "Co-Simulation FMUs without clocks (clock activation is not supported yet)",
-                "export the FMU without clocks, or run it in an importer that activates them")
-    return None
+_PERIODIC = ("constant", "fixed", "tunable")
+
+
+def _clock_attributes(path: Path) -> dict[str, dict[str, str]]:
+    """Name -> the attributes of every <Clock> of the FMU's modelDescription.xml (fmpy does
+    not keep intervalDecimal and shiftDecimal)."""
+    from lxml import etree
+
+    with zipfile.ZipFile(path) as zf:
+        root = etree.fromstring(zf.read("modelDescription.xml"))
+    variables = root.find("ModelVariables")
+    if variables is None:
+        return {}
+    return {str(e.get("name")): {str(k): str(v) for k, v in e.attrib.items()}
+            for e in variables if e.tag == "Clock"}
+
+
+def _clocks(md: Any, path: Path) -> tuple[Clock, ...]:
+    """The FMU's clocks; FmuFileError for one the master cannot activate (docs/scenario.md,
+    "FMI 3.0", clocks): not time-based periodic, no intervalDecimal, no event mode."""
+    if md.fmiVersion == "2.0" or not any(str(mv.type) == "Clock" for mv in md.modelVariables):
+        return ()
+    fix = ("export the FMU with time-based periodic clocks (intervalVariability constant, "
+           "fixed or tunable, with intervalDecimal), or run it in an importer that supports "
+           "triggered clocks")
+    cs = md.coSimulation
+    if cs is None or not getattr(cs, "hasEventMode", False):
+        raise FmuFileError("declares clocks but no event mode (hasEventMode); orchestrate "
+                           "activates clocks in Event Mode", "export the FMU with event mode")
+    out: list[Clock] = []
+    for name, a in _clock_attributes(path).items():
+        kind = a.get("intervalVariability", "")
+        if kind not in _PERIODIC:
+            raise FmuFileError(f"declares the clock {name} with intervalVariability "
+                               f"\"{kind}\"; orchestrate activates time-based periodic clocks "
+                               f"only (constant, fixed, tunable): triggered, changing and "
+                               f"countdown clocks are not supported", fix)
+        interval = _number(a.get("intervalDecimal"))
+        shift = _number(a.get("shiftDecimal")) or 0.0
+        if interval is None or interval <= 0.0 or shift < 0.0:
+            raise FmuFileError(f"declares the periodic clock {name} without a positive "
+                               f"intervalDecimal (and shiftDecimal >= 0); orchestrate needs "
+                               f"the clock's ticks before the run", fix)
+        out.append(Clock(name, int(a.get("valueReference", "0")), a.get("causality", "local"),
+                         kind, interval, shift))
+    return tuple(out)
 
 
 def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
@@ -361,13 +411,13 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         raise FmuFileError(f"has no binary for {fmpy.platform} (it has: "
                            f"{', '.join(platforms) or 'none'})",
                            "rebuild the FMU for this platform")
-    refused = _refused(md)
-    if refused is not None:
-        raise FmuFileError(*refused)
+    clocks = _clocks(md, path)
     variables: dict[str, Variable] = {}
     arrays: dict[str, tuple[str, ...]] = {}
     declared = _declared(md)
     for mv in md.modelVariables:
+        if str(mv.type) == "Clock":     # activated by the master, not moved (FmuModel.clocks)
+            continue
         one = Variable(
             name=mv.name, vr=int(mv.valueReference), type=_type_name(mv, md.fmiVersion),
             causality=str(mv.causality), variability=str(mv.variability),
@@ -393,10 +443,11 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
     depends: dict[str, tuple[str, ...]] = {v.name: inputs for v in variables.values()
                                            if v.causality == "output"}
     for unknown in md.outputs:
-        if unknown.variable is None:
+        if unknown.variable is None or str(unknown.variable.type) == "Clock":
             continue
         if unknown.dependencies is not None:  # absent attribute: depends on every input
-            deps = names([d.name for d in unknown.dependencies if d.causality == "input"])
+            deps = names([d.name for d in unknown.dependencies
+                          if d.causality == "input" and str(d.type) != "Clock"])
             for output in names([unknown.variable.name]):
                 depends[output] = deps
     cs = _capabilities(md.coSimulation, "CoSimulation")
@@ -410,7 +461,7 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
                     default_experiment=_default_experiment(md), declared=declared,
                     generation_tool=md.generationTool, states=_states(md),
                     moved=MOVED_2 if md.fmiVersion == "2.0" else MOVED_3,
-                    arrays=arrays, structural=structural)
+                    arrays=arrays, structural=structural, clocks=clocks)
 
 
 def variable_hint(word: str, model: FmuModel, preferred: Sequence[str], what: str) -> str:

@@ -76,6 +76,28 @@ class EventCalls:
 
 
 @dataclass(frozen=True)
+class ClockTick:
+    """One time-based periodic clock as the step loop activates it: it ticks at the
+    communication points t_K = start + K * step with K = shift + n * period (n = 0, 1, ...;
+    shift and period in steps). In Event Mode at a tick: ``call`` (set the clock active for
+    an input clock, before the updates; get it for an output clock, after them) with its
+    prepared arguments ``vrs``, ``n``, ``values``."""
+
+    name: str
+    is_input: bool
+    call: RawCall
+    vrs: ctypes.Array[ctypes.c_uint]
+    n: ctypes.c_size_t
+    values: ctypes.Array[ctypes.c_bool]
+    shift: int
+    period: int
+
+    def ticks(self, k: int) -> bool:
+        """Does the clock tick at t_k?"""
+        return k >= self.shift and (k - self.shift) % self.period == 0
+
+
+@dataclass(frozen=True)
 class RawCalls:
     """The instance's step-loop functions: get and set per type, and the step."""
 
@@ -129,6 +151,7 @@ class Instance(ABC):
     step_pointers: tuple[ctypes.c_void_p, ...] = ()   # the step's output arguments (3.0)
     terminate_flag: ctypes.c_bool | None = None       # set by a step that ends the run
     events: EventCalls | None = None                  # Event Mode after steps (3.0)
+    ticks: tuple[ClockTick, ...] = ()                 # clocks activated in Event Mode
 
     def __init__(self, model: FmuModel, name: str):
         self.model = model
@@ -141,6 +164,12 @@ class Instance(ABC):
     @abstractmethod
     def call_name(self, function: str) -> str:
         """The C name of a call named version-free ("DoStep", "GetFMUstate", "Reset")."""
+
+    def schedule_clocks(self, step: float) -> None:
+        """The ticks of the FMU's clocks on the grid of communication steps of `step`
+        (``ticks``); orchestrate.run.checks has made sure that they lie on it."""
+        if self.model.clocks:   # pragma: no cover - only versions with clocks have any
+            raise NotImplementedError("this FMI version has no clocks")
 
     def failure(self, function: str, status: int, time: float) -> FmuFailure:
         """The failure of a call that returned status (Discard, Error or Fatal); the

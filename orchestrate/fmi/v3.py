@@ -23,8 +23,12 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   requested termination does (``terminate_flag``).
 * Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
   and Boolean variables, and the elements of arrays of them, are recorded, connected and
-  stimulated; String variables set as parameters and start values; UInt32, Int64, UInt64,
-  Binary and clocks are not used.
+  stimulated; String variables set as parameters and start values; UInt32, Int64, UInt64
+  and Binary are not used.
+* Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
+  after the step that ends at a tick (and at the end of the initialisation),
+  ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
+  the output clocks after them; both step loops emit the same (algorithms._events).
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.fmi.instance import (
     C_TRUE,
     LOG_TARGETS,
+    ClockTick,
     EventCalls,
     Instance,
     RawCall,
@@ -86,12 +91,17 @@ VERSION = Version(
     name="3.0",
     c_types={**_GET_SET_TYPES, "fmi3DoStep": "fmi3DoStepTYPE",
              "fmi3EnterEventMode": "fmi3ModeTYPE", "fmi3EnterStepMode": "fmi3ModeTYPE",
-             "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE"},
+             "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE",
+             "fmi3SetClock": "fmi3SetClockTYPE", "fmi3GetClock": "fmi3GetClockTYPE"},
     c_typedefs={
         **_GET_SET_DEFS,
         "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
                           "_Bool *, _Bool *, _Bool *, double *);",
         "fmi3ModeTYPE": "typedef int (*fmi3ModeTYPE)(void *);",
+        "fmi3SetClockTYPE": "typedef int (*fmi3SetClockTYPE)(void *, const unsigned int *, "
+                            "size_t, const _Bool *);",
+        "fmi3GetClockTYPE": "typedef int (*fmi3GetClockTYPE)(void *, const unsigned int *, "
+                            "size_t, _Bool *);",
         "fmi3UpdateDiscreteStatesTYPE": "typedef int (*fmi3UpdateDiscreteStatesTYPE)(void *, "
                                         "_Bool *, _Bool *, _Bool *, _Bool *, _Bool *, "
                                         "double *);"},
@@ -212,6 +222,21 @@ class Slave(Instance):
     def call_name(self, function: str) -> str:
         return call_name(function)
 
+    def schedule_clocks(self, step: float) -> None:
+        """The ticks of the clocks in communication steps (interval and shift rounded to
+        whole steps; orchestrate.run.checks.clock_steps has refused any that are not)."""
+        dll: ctypes.CDLL = self.fmu.dll
+        ticks: list[ClockTick] = []
+        for clock in self.model.clocks:
+            is_input = clock.causality == "input"
+            name = "fmi3SetClock" if is_input else "fmi3GetClock"
+            ticks.append(ClockTick(
+                name=clock.name, is_input=is_input, call=_raw(dll, name),
+                vrs=(ctypes.c_uint * 1)(clock.vr), n=ctypes.c_size_t(1),
+                values=(ctypes.c_bool * 1)(True), shift=round(clock.shift / step),
+                period=round(clock.interval / step)))
+        self.ticks = tuple(ticks)
+
     def call(self, function: str, time: float, action: Callable[[], object]) -> None:
         """Run one fmpy call; FmuFailure on Discard, Error or Fatal; a Warning is counted."""
         try:
@@ -234,18 +259,29 @@ class Slave(Instance):
                     1.0 + abs(reached)) >= ev.next_time.value):
                 self._event_iteration(t, enter=True)
 
-    def _event_iteration(self, t: float, enter: bool) -> None:
-        """Event Mode (entered unless the instance is in it already): discrete states
-        updated until none needs it again; then Step Mode."""
+    def _event_iteration(self, t: float, enter: bool, tick: int | None = None) -> None:
+        """Event Mode (entered unless the instance is in it already): the input clocks that
+        tick at t_tick set active, discrete states updated until none needs it again, the
+        output clocks that tick got; then Step Mode."""
         ev = self.events
         assert ev is not None
         if enter:
             self.check(ev.enter.name, ev.enter.function(self.component), t)
+        ticking = [c for c in self.ticks if c.ticks(tick)] if tick is not None else []
+        for clock in ticking:   # as the step loop does (orchestrate.run.algorithms._events)
+            if clock.is_input:
+                clock.values[0] = True
+                self.check(clock.call.name, clock.call.function(
+                    self.component, clock.vrs, clock.n, clock.values), t)
         while True:
             self.check(ev.update.name, ev.update.function(self.component,
                                                           *ev.update_pointers), t)
             if not ev.again.value:
                 break
+        for clock in ticking:
+            if not clock.is_input:
+                self.check(clock.call.name, clock.call.function(
+                    self.component, clock.vrs, clock.n, clock.values), t)
         if ev.terminate.value:
             self.terminate_flag.value = True
             raise self.failure("fmi3DoStep", Status.DISCARD, t)
@@ -342,7 +378,7 @@ class Slave(Instance):
                   lambda: self.fmu.fmi3ExitInitializationMode(self.fmu.component))
         self.state = SlaveState.STEPPING
         if self.events is not None:
-            self._event_iteration(time, enter=False)
+            self._event_iteration(time, enter=False, tick=0)
 
     def terminate(self, time: float) -> None:
         if self.state in (SlaveState.STEPPING, SlaveState.DISCARDED):

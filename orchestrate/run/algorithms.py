@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from orchestrate.fmi.instance import ClockTick
 from orchestrate.fmi.names import Status
 from orchestrate.run.loop.loopsource import LoopWriter
 from orchestrate.run.plan import InstancePlan, Plan
@@ -99,14 +100,38 @@ def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
     due = w.all_of(w.value(f"ed{i}", ev.next_defined),
                    f"{reached} + {EVENT_TIME_TOL!r} * (1.0 + {w.absolute(reached)}) >= "
                    f"{w.value(f'et{i}', ev.next_time)}")
-    inner = w.when(indent, w.any_of(w.value(f"en{i}", ev.needed), due))
+    ticks = [_tick(w, c) for c in slave.ticks]
+    inner = w.when(indent, w.any_of(w.value(f"en{i}", ev.needed), due, *ticks))
     w.checked_call(inner, i, ev.enter.name, w.bind(f"eenter{i}", ev.enter.function), [comp])
+    _clocks(w, inst, comp, inner, ticks, inputs=True)
     again = w.repeat(inner)
     w.checked_call(again, i, ev.update.name, w.bind(f"eupdate{i}", ev.update.function),
                    [comp, *(w.bind(f"eu{i}_{j}", p) for j, p in enumerate(ev.update_pointers))])
     w.until_not(again, w.value(f"ea{i}", ev.again))
+    _clocks(w, inst, comp, inner, ticks, inputs=False)
     w.stop_if(inner, i, slave.raw.do_step.name, f"eterm{i}", ev.terminate, int(Status.DISCARD))
     w.checked_call(inner, i, ev.leave.name, w.bind(f"eleave{i}", ev.leave.function), [comp])
+
+
+def _tick(w: LoopWriter, clock: ClockTick) -> str:
+    """The condition that the clock ticks at t_k+1, the end of macro step k (integers)."""
+    if clock.shift == 0:
+        return f"(k + 1) % {clock.period} == 0"
+    return w.all_of(f"k + 1 >= {clock.shift}", f"(k + 1 - {clock.shift}) % {clock.period} == 0")
+
+
+def _clocks(w: LoopWriter, inst: InstancePlan, comp: str, indent: int, ticks: list[str],
+            inputs: bool) -> None:
+    """In Event Mode at the end of the step: each input clock that ticks set active (before
+    the updates), or each output clock that ticks got (after them)."""
+    i = inst.index
+    for j, (clock, tick) in enumerate(zip(inst.slave.ticks, ticks, strict=True)):
+        if clock.is_input != inputs:
+            continue
+        when = w.when(indent, tick)
+        w.checked_call(when, i, clock.call.name, w.bind(f"clk{i}_{j}", clock.call.function),
+                       [comp, w.bind(f"cvr{i}_{j}", clock.vrs), w.bind(f"cn{i}_{j}", clock.n),
+                        w.bind(f"cv{i}_{j}", clock.values)])
 
 
 def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:

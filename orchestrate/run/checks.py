@@ -141,6 +141,7 @@ def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
                             f"of {n})", use.where,
                             f"choose experiment.stop so that the number of steps is a multiple "
                             f"of {n}, or a step_multiple that divides {n_steps}")
+        check_clocks(use, step)
         if use.model.once_per_process:
             by_file.setdefault(use.model.path, []).append(use)
     for same in by_file.values():
@@ -151,6 +152,36 @@ def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
                             f"(canBeInstantiatedOnlyOncePerProcess=\"true\")", same[1].where,
                             "use one instance of this FMU per scenario (a sweep runs each such "
                             "run in a worker process of its own)")
+
+
+CLOCK_TOL = 1e-9   # relative: an interval or shift this close to whole steps lies on them
+
+
+def _whole_steps(seconds: float, step: float) -> int | None:
+    n = round(seconds / step)
+    return n if abs(n * step - seconds) <= CLOCK_TOL * max(seconds, step) else None
+
+
+def check_clocks(use: Use, step: float) -> None:
+    """The ticks of every clock must lie on the instance's communication points: interval
+    and shift whole multiples of the step, step_multiple 1 (the master ends no step early
+    to reach a tick; docs/scenario.md, "FMI 3.0")."""
+    fmu = use.model.path.name
+    for clock in use.model.clocks:
+        if use.step_multiple != 1:
+            raise UserError(f"instance {use.name!r}: {fmu} has the clock {clock.name}; an "
+                            f"instance with clocks steps every communication step, not with "
+                            f"step_multiple {use.step_multiple}", use.where,
+                            "remove step_multiple from this instance")
+        period = _whole_steps(clock.interval, step)
+        shift = _whole_steps(clock.shift, step)
+        if not period or shift is None:
+            raise UserError(f"instance {use.name!r}: the clock {clock.name} of {fmu} ticks at "
+                            f"{clock.shift!r} + n * {clock.interval!r} s, which are not all "
+                            f"communication points of experiment.step {step!r} s (the master "
+                            f"does not shorten steps to reach a tick)", use.where,
+                            "choose an experiment.step that divides the clock's interval and "
+                            "shift")
 
 
 # ---- result size ------------------------------------------------------------------------------

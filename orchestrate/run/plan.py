@@ -371,6 +371,8 @@ def build_plan(system: System, live: Instances,
     for index, (name, inst) in enumerate(system.instances.items()):
         slave = live.slaves[name]
         n = inst.step_multiple
+        if inst.model.clocks:
+            slave.schedule_clocks(system.step)
         plans[name] = InstancePlan(
             index=index, name=name, slave=slave,
             sets=_set_calls(system, lay, name, slave, buses),

@@ -121,6 +121,9 @@ def retry_blocker(system: System) -> str | None:
         if not cs.can_handle_variable_step:
             return (f"instance {name!r} ({fmu}) cannot vary its communication step "
                     f"(canHandleVariableCommunicationStepSize=\"false\")")
+        if inst.model.clocks:
+            return (f"instance {name!r} ({fmu}) has clocks (a retried step would have to "
+                    f"activate them at substeps)")
         if inst.step_multiple != 1:
             return (f"instance {name!r} has step_multiple {inst.step_multiple} (steps are "
                     f"retried in systems without step multiples)")

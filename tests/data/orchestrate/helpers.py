@@ -99,7 +99,7 @@ def fmi3_stubs(source: str, function_types: str) -> str:
 def build_fmi3(folder: Path, model: str = "Gain3") -> Path:
     """Compile tests/data/orchestrate/fmi3/<model>.c (lower case; and stubs for the rest of
     the FMI 3.0 API) into folder/<model>.fmu, an FMI 3.0 Co-Simulation FMU (once a session):
-    Gain3 (scalars, termination, Discard) or Events3 (event mode)."""
+    Gain3 (scalars, termination, Discard), Events3 (event mode) or Clocks3 (clocks)."""
     key = model.lower()
     if key in _BUILT and _BUILT[key].is_file():
         return _BUILT[key]

@@ -165,14 +165,14 @@ def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, 
     assert not ok.data["g.bo"].any()        # bo = !bi with bi = true from the start
 
 
-def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
+def test_trim_and_linearize_refuse_fmi3_and_clocks_without_event_mode_are_refused(gain3, tmp_path):
     with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
         interface(read_model(gain3, cosimulation=False))
     clocked = _edited(gain3, tmp_path / "Clocked.fmu", "</ModelVariables>",
                       '<Clock name="tick" valueReference="90" causality="input" '
                       'variability="discrete" intervalVariability="constant" '
                       'intervalDecimal="0.1"/></ModelVariables>')
-    with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
+    with pytest.raises(FmuFileError, match=r"declares clocks but no event mode"):
         read_model(clocked)
 
 
@@ -388,3 +388,63 @@ def test_an_event_mode_fmu_with_a_step_multiple_in_a_system(events3, gain3, tmp_
         assert list(rows["g.no"][1:]) == list(3 * rows["g.ni"][:-1])
         assert rows["e.n"][-1] == 4 and list(rows["g.modeout"]) == [2] * len(rows)
         assert list(rows["g.vb[2]"]) == [4.0] * len(rows)      # va start 1 2 3, untouched
+
+
+# ---- clocks ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def clocks3(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("clocks3"), "Clocks3")
+
+
+def _clocked(clocks3: Path, step: float = H, **entry: object) -> dict:
+    return {"fmus": {"c": {"path": str(clocks3), **entry}},
+            "stimuli": {"c.u": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0}},
+            "experiment": {"stop": 0.5, "step": step}}
+
+
+def test_periodic_clocks_are_activated_at_their_ticks_by_hand(clocks3, tmp_path):
+    """cin (input, every 0.05 s from 0) is set active at its ticks, cout (output, every
+    0.1 s from 0.03 s; the FMU ticks it at its nextEventTime) got at its ticks, in both
+    loops; the clocked variables hold between ticks."""
+    model = read_model(clocks3)
+    assert [(c.name, c.causality, c.interval_variability, c.interval, c.shift)
+            for c in model.clocks] == [("cin", "input", "constant", 0.05, 0.0),
+                                       ("cout", "output", "fixed", 0.1, 0.03)]
+    assert "cin" not in model.variables and "cout" not in model.variables
+    data = read_csv(_both(_clocked(clocks3), tmp_path, "clocks").csv)
+    k = np.rint(data["time"] / H).astype(int)
+    assert list(k) == list(range(51))
+    # by hand: cin ticks at k = 0, 5, 10, ... (the one at k = 0 when the initialisation
+    # ends): count and sets = k // 5 + 1
+    assert list(data["c.count"]) == [kk // 5 + 1 for kk in k]
+    assert list(data["c.sets"]) == [kk // 5 + 1 for kk in k]
+    # cout ticks at k = 3, 13, 23, ...: got once at each; sample = u at the tick as the FMU
+    # got it for the step that ended there (u(t_k-1) = (k - 1) * H, zero-order hold)
+    ticks = [kk for kk in range(51) if kk >= 3 and (kk - 3) % 10 == 0]
+    assert list(data["c.got"]) == [sum(1 for t in ticks if t <= kk) for kk in k]
+    last = [max((t for t in ticks if t <= kk), default=None) for kk in k]
+    expected = [0.0 if t is None else (t - 1) * H for t in last]
+    np.testing.assert_allclose(data["c.sample"], expected, rtol=0, atol=1e-12)
+
+
+def test_clock_ticks_off_the_communication_points_are_refused(clocks3, tmp_path):
+    with pytest.raises(UserError, match=r"clock cout of Clocks3\.fmu ticks at 0\.03 \+ n \* "
+                                        r"0\.1 s, which are not all communication points"):
+        _run(_clocked(clocks3, step=0.025), tmp_path, "off", "python")
+    with pytest.raises(UserError, match=r"not with step_multiple 5"):
+        _run(_clocked(clocks3, step_multiple=5), tmp_path, "multiple", "python")
+
+
+def test_triggered_clocks_are_refused(clocks3, tmp_path):
+    triggered = _edited(clocks3, tmp_path / "Triggered.fmu",
+                        'intervalVariability="constant" intervalDecimal="0.05"',
+                        'intervalVariability="triggered"')
+    with pytest.raises(FmuFileError, match=r'clock cin with intervalVariability "triggered"; '
+                                           r"orchestrate activates time-based periodic"):
+        read_model(triggered)
+    unknown = _edited(clocks3, tmp_path / "NoInterval.fmu", ' intervalDecimal="0.05"', "")
+    with pytest.raises(FmuFileError, match=r"periodic clock cin without a positive "
+                                           r"intervalDecimal"):
+        read_model(unknown)
