@@ -38,7 +38,7 @@ INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
 FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
 MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
-SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING})
+SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING, "Binary"})
 
 
 class FmuFileError(Exception):

@@ -23,8 +23,8 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   requested termination does (``terminate_flag``).
 * Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
   and Boolean variables, and the elements of arrays of them, are recorded, connected and
-  stimulated; String variables set as parameters and start values; UInt32, Int64, UInt64
-  and Binary are not used.
+  stimulated; String and Binary variables set as parameters and start values
+  (``fmi3SetString``, ``fmi3SetBinary``); UInt32, Int64 and UInt64 are not used.
 * Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
   after the step that ends at a tick (and at the end of the initialisation),
   ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
@@ -346,6 +346,17 @@ class Slave(Instance):
             texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
             self.call("fmi3SetString", time,
                       lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
+        blobs = by_type.get("Binary")
+        if blobs:   # scalars (an array's elements would need one size per element: as here)
+            vrs_b = (ctypes.c_uint * len(blobs))(*(vr for vr, _ in blobs))
+            data = [bytes(v) for _, v in blobs]  # type: ignore[call-overload]
+            buffers = [(ctypes.c_uint8 * max(len(d), 1)).from_buffer_copy(d or b"\0")
+                       for d in data]
+            sizes = (ctypes.c_size_t * len(blobs))(*(len(d) for d in data))
+            pointers = (ctypes.POINTER(ctypes.c_uint8) * len(blobs))(
+                *(ctypes.cast(b, ctypes.POINTER(ctypes.c_uint8)) for b in buffers))
+            self.call("fmi3SetBinary", time, lambda: fmu.fmi3SetBinary(
+                c, vrs_b, len(blobs), sizes, pointers, len(blobs)))
 
     def _whole_arrays(self, values: Sequence[tuple[Variable, object]]
                       ) -> list[tuple[Variable, object]]:

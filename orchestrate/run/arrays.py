@@ -1,16 +1,22 @@
 """FMI 3.0 arrays in a system: a connection of two arrays of one size means one per element;
-an array input is set as a whole (every element connected or stimulated, or none). The
+an array input is set as a whole (every element connected or stimulated, or none); a list
+under parameters: or start: sets every element. The
 elements themselves (a[1], m[1,2]) are variables of the model (orchestrate.fmi.description).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Protocol
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.description import FmuModel
+from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.run.checks import SetValue
 from orchestrate.run.graph import VarRef
+from orchestrate.scenario.schema import EntryValue, Scenario
+
+Check = Callable[[Variable, object, VarRef, Location], SetValue]
+"""Checks one element's value (type, range) and returns the value to set."""
 
 
 class HasModel(Protocol):
@@ -50,3 +56,38 @@ def check_whole_arrays(instances: Mapping[str, HasModel],
                                 f"{name}.{missing[0]} is neither connected nor stimulated "
                                 f"while {name}.{driven[0]} is", first.where,
                                 "connect or stimulate every element of the array, or none")
+
+
+def array_values(scenario: Scenario, name: str, model: FmuModel, section: str, array: str,
+                 value: EntryValue, check: Check) -> list[tuple[Variable, SetValue]]:
+    """The elements of an FMI 3.0 array set from a list of all of them (in row-major
+    order), each checked as a value of its own."""
+    elements = model.arrays[array]
+    ref = VarRef(name, array)
+    where = scenario.where("fmus", name, section, array, key=True)
+    if not isinstance(value, list):
+        raise UserError(f"{ref} is an array of {len(elements)} elements: set it with a list "
+                        f"of {len(elements)} values, or its elements one by one "
+                        f"({elements[0]}: ..., {elements[-1]}: ...)", where,
+                        f"write {array}: [{', '.join('...' for _ in elements)}]")
+    if len(value) != len(elements):
+        raise UserError(f"{ref} is an array of {len(elements)} elements; the list has "
+                        f"{len(value)} values", where,
+                        f"give {len(elements)} values ({elements[0]} ... {elements[-1]})")
+    first = model.variables[elements[0]]
+    if not model.settable(first):
+        raise UserError(f"{ref} is {model.not_moved(first)}; it cannot be set either",
+                        where, "leave it at the FMU's start value")
+    if section == "parameters" and first.causality != "parameter":
+        raise UserError(f"{ref} is not a parameter (causality {first.causality})", where,
+                        "set it under start:" if first.settable_before_init
+                        else "it is calculated by the FMU and cannot be set")
+    if section == "start" and not first.settable_before_init:
+        raise UserError(f"{ref} has no start value to set (causality {first.causality})",
+                        where, "remove it")
+    out: list[tuple[Variable, SetValue]] = []
+    for pos, (element, item) in enumerate(zip(elements, value, strict=True)):
+        var = model.variables[element]
+        out.append((var, check(var, item, VarRef(name, element), scenario.where(
+            "fmus", name, section, array, pos))))
+    return out

@@ -28,12 +28,14 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.description import Declared, FmuModel
+from orchestrate.fmi.description import Declared, FmuModel, Variable
+from orchestrate.scenario.schema import HexValue
 
 Value = bool | int | float | str
+SetValue = Value | bytes          # a Binary value: its bytes
 
-REAL, INTEGER, BOOLEAN, STRING, ENUMERATION = (
-    "Real", "Integer", "Boolean", "String", "Enumeration")
+REAL, INTEGER, BOOLEAN, STRING, ENUMERATION, BINARY = (
+    "Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
 
 def declared_variables(model: FmuModel) -> dict[str, Declared]:
@@ -71,6 +73,25 @@ def settable_value(kind: str, d: Declared, value: Value, ref: str,
         raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not "
                         f"{_PY_TYPES[kind]}", where, f"write {_PY_TYPES[kind]}")
     return check_value(d, value, ref, where)
+
+
+def binary_value(var: Variable, value: object, ref: str, where: Location | None) -> bytes:
+    """The bytes of an FMI 3.0 Binary value: {hex: "00ff"} (two hex digits per byte) or
+    text (its UTF-8 bytes); UserError for anything else, and for {hex: ...} given to a
+    variable of another type."""
+    if var.type != BINARY:
+        raise UserError(f"{ref} is a {var.type} variable; {{hex: ...}} sets Binary variables",
+                        where, "write a value of the variable's type")
+    if isinstance(value, HexValue):
+        try:
+            return bytes.fromhex(value.hex)
+        except ValueError:
+            raise UserError(f"{ref} = {{hex: {value.hex!r}}} is not hex digits, two per byte",
+                            where, "write e.g. {hex: \"00ff\"}") from None
+    if isinstance(value, str):
+        return value.encode("utf-8")
+    raise UserError(f"{ref} is a Binary variable; {value!r} is neither {{hex: ...}} nor text",
+                    where, "write {hex: \"00ff\"} or text")
 
 
 def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> Value:

@@ -25,9 +25,12 @@ from orchestrate.fmi.description import (
 from orchestrate.fmi.fmu_io import extract, open_instance, remove_extracted
 from orchestrate.fmi.instance import Instance
 from orchestrate.fmi.names import STRING, FmuFailure
-from orchestrate.run.arrays import check_whole_arrays, element_pairs
+from orchestrate.run.arrays import array_values, check_whole_arrays, element_pairs
 from orchestrate.run.checks import (
+    BINARY,
+    SetValue,
     Use,
+    binary_value,
     check_capabilities,
     check_result_size,
     declared_variables,
@@ -37,7 +40,7 @@ from orchestrate.run.graph import Connection, VarRef, find_algebraic_loop, gauss
 from orchestrate.run.signals import PanelSpec, Signal, Wiring, check_panels
 from orchestrate.scenario.parameter_file import parameter_values
 from orchestrate.scenario.point import start_values
-from orchestrate.scenario.schema import ScalarValue, Scenario
+from orchestrate.scenario.schema import HexValue, ScalarValue, Scenario
 from orchestrate.scenario.stimuli import (
     ConstantStimulus,
     StimulusSpec,
@@ -212,19 +215,22 @@ def _check_value(var: Variable, value: ScalarValue, ref: VarRef, where: Location
 
 
 def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
-        tuple[Variable, ScalarValue]]:
+        tuple[Variable, SetValue]]:
     entry = scenario.fmus[name]
-    values: list[tuple[Variable, ScalarValue]] = []
+    values: list[tuple[Variable, SetValue]] = []
     for section, table in (("parameters", entry.parameters), ("start", entry.start)):
         for var_name, value in table.items():
             where = scenario.where("fmus", name, section, var_name, key=True)
             ref = VarRef(name, var_name)
             var = model.variables.get(var_name)
             if var is None and var_name in model.arrays:
-                elements = model.arrays[var_name]
-                raise UserError(f"{ref} is an array of {len(elements)} elements: set them one "
-                                f"by one ({elements[0]}: ..., {elements[-1]}: ...)", where,
-                                f"write {elements[0]}: value, ...")
+                values.extend(array_values(
+                    scenario, name, model, section, var_name, value,
+                    lambda v, x, r, w: _check_value(v, x, r, w, model)))
+                continue
+            if isinstance(value, list):
+                raise UserError(f"{ref} is no array; a list sets every element of an FMI 3.0 "
+                                f"array", where, "write one value")
             if var is None:
                 wanted = ("parameter",) if section == "parameters" else ("input", "output")
                 raise _unknown_variable(ref, model, where, section, wanted)
@@ -242,6 +248,10 @@ def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
                 raise UserError(f"{ref} has no start value to set (causality {var.causality}, "
                                 f"initial {var.initial or 'calculated'}): the FMU calculates it",
                                 where, "remove it; set the variables it is calculated from")
+            if var.type == BINARY or isinstance(value, HexValue):
+                values.append((var, binary_value(var, value, str(ref), scenario.where(
+                    "fmus", name, section, var_name))))
+                continue
             values.append((var, _check_value(var, value, ref, scenario.where(
                 "fmus", name, section, var_name), model)))
     return values

@@ -49,13 +49,25 @@ CONNECTION_RE = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.(\S+)\s*->\s*"
 ScalarValue = StrictBool | StrictInt | StrictFloat | StrictStr
 
 
+class HexValue(Strict):
+    """The bytes of an FMI 3.0 Binary value, written as hex digits."""
+
+    hex: StrictStr = Field(description="the bytes as hex digits, two per byte (e.g. 00ff)")
+
+
+EntryValue = ScalarValue | list[ScalarValue] | HexValue
+"""A value under parameters: or start:: a scalar, a list (an FMI 3.0 array, every element),
+or {hex: ...} (an FMI 3.0 Binary)."""
+
+
 class FmuEntry(Strict):
     path: str = Field(description="path of the .fmu file, relative to the scenario file")
-    parameters: dict[str, ScalarValue] = Field(
+    parameters: dict[str, EntryValue] = Field(
         default_factory=dict,
         description="values of variables with causality parameter, set before initialisation "
-                    "(Real: number, Integer: integer, Boolean: true/false, String: text)")
-    start: dict[str, ScalarValue] = Field(
+                    "(Real: number, Integer: integer, Boolean: true/false, String: text; an "
+                    "FMI 3.0 array: a list of all its elements; Binary: {hex: 00ff} or text)")
+    start: dict[str, EntryValue] = Field(
         default_factory=dict,
         description="start values of inputs and of variables with initial exact or approx "
                     "(e.g. the initial state), set before initialisation")
@@ -311,8 +323,9 @@ def _special(err: ErrorDict, loc: Loc, src: Source, data: Any) -> UserError | No
                          src.where(loc[:2], key=True),
                          "use letters, digits and _ only, starting with a letter or _")
     if _is_value_tag(tuple(err["loc"])):
-        return UserError(f"{_dotted(loc)}: a value must be a number, an integer, true/false "
-                         f"or text{shown_input(err)}", src.where(loc),
+        return UserError(f"{_dotted(loc)}: a value must be a number, an integer, true/false, "
+                         f"text, a list of them (an array) or {{hex: ...}} (a Binary)"
+                         f"{shown_input(err)}", src.where(loc),
                          _field_fix(tuple(err["loc"]), loc, data))
     return None
 

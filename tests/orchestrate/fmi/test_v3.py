@@ -448,3 +448,76 @@ def test_triggered_clocks_are_refused(clocks3, tmp_path):
     with pytest.raises(FmuFileError, match=r"periodic clock cin without a positive "
                                            r"intervalDecimal"):
         read_model(unknown)
+
+
+# ---- Binary values, arrays set from lists ---------------------------------------------------
+
+
+def test_an_array_is_set_from_a_list_of_all_its_elements(gain3, tmp_path):
+    data = {"fmus": {"g": {"path": str(gain3), "start": {"va": [4.0, -1.5, 7]}}},
+            "stimuli": {"g.u": 1.0}, "experiment": {"stop": 0.02, "step": H},
+            "output": {"record": ["g.va*", "g.vb*"]}}
+    rows = read_csv(_both(data, tmp_path, "list").csv)
+    # by hand: va as listed (an integer taken as the Float64 7.0), vb = 2 va
+    assert [list(rows[f"g.va[{i}]"]) for i in (1, 2, 3)] == [[4.0] * 3, [-1.5] * 3, [7.0] * 3]
+    assert [list(rows[f"g.vb[{i}]"]) for i in (1, 2, 3)] == [[8.0] * 3, [-3.0] * 3, [14.0] * 3]
+    short = {**data, "fmus": {"g": {"path": str(gain3), "start": {"va": [4.0, 5.0]}}}}
+    with pytest.raises(UserError, match=r"g\.va is an array of 3 elements; the list has 2 "
+                                         r"values") as exc:
+        run_scenario(scenario_from_dict(short, base_dir=tmp_path))
+    assert "give 3 values" in str(exc.value)
+    scalar = {**data, "fmus": {"g": {"path": str(gain3), "parameters": {"k": [1.0]}}}}
+    with pytest.raises(UserError, match=r"g\.k is no array"):
+        run_scenario(scenario_from_dict(scalar, base_dir=tmp_path))
+    typed = {**data, "fmus": {"g": {"path": str(gain3), "start": {"va": [1.0, "x", 2.0]}}}}
+    with pytest.raises(UserError, match=r"g\.va\[2\] is a Real variable; 'x' is not a number"):
+        run_scenario(scenario_from_dict(typed, base_dir=tmp_path))
+
+
+def test_the_size_of_a_list_is_reported_at_its_line_and_column(gain3, tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"fmus:\n  g:\n    path: {gain3}\n    start: {{va: [1.0, 2.0]}}\n"
+                    "experiment: {stop: 0.1, step: 0.01}\n", encoding="utf-8")
+    result = helpers.cli("run", str(path), "--no-plot", "--out", str(tmp_path / "o"),
+                         cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "s.yaml:4:13: g.va is an array of 3 elements; the list has 2 values" in (
+        result.stderr + result.stdout)
+
+
+@pytest.fixture(scope="module")
+def values3(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("values3"), "Values3")
+
+
+@pytest.mark.parametrize(("blob", "expected"), [
+    (None, b"\x01\x02"),                         # the start value 0102
+    ({"hex": "ff0010"}, b"\xff\x00\x10"),
+    ({"hex": "FF 01"}, b"\xff\x01"),             # bytes.fromhex: case and spaces
+    ("AB", b"AB"),                               # text: its UTF-8 bytes
+    ({"hex": ""}, b""),
+])
+def test_a_binary_parameter_is_set_from_hex_or_text(values3, tmp_path, blob, expected):
+    params = {} if blob is None else {"blob": blob}
+    data = {"fmus": {"v": {"path": str(values3), "parameters": params}},
+            "experiment": {"stop": 0.02, "step": H}}
+    rows = read_csv(_both(data, tmp_path, "blob").csv)
+    assert rows.dtype.names == ("time", "v.blen", "v.bsum", "v.bfirst")   # never recorded
+    assert list(rows["v.blen"]) == [len(expected)] * 3
+    assert list(rows["v.bsum"]) == [sum(expected)] * 3
+    assert list(rows["v.bfirst"]) == [expected[0] if expected else -1] * 3
+
+
+def test_what_a_binary_parameter_refuses(values3, gain3, tmp_path):
+    def run(fmu: Path, params: dict) -> None:
+        run_scenario(scenario_from_dict({"fmus": {"v": {"path": str(fmu),
+                                                        "parameters": params}},
+                                         "experiment": {"stop": 0.02, "step": H}},
+                                        base_dir=tmp_path))
+
+    with pytest.raises(UserError, match=r"v\.blob = \{hex: '0g'\} is not hex digits"):
+        run(values3, {"blob": {"hex": "0g"}})
+    with pytest.raises(UserError, match=r"v\.blob is a Binary variable; 3 is neither"):
+        run(values3, {"blob": 3})
+    with pytest.raises(UserError, match=r"v\.k is a Real variable; \{hex: \.\.\.\} sets Binary"):
+        run(gain3, {"k": {"hex": "00"}})

@@ -1,0 +1,135 @@
+/* Values3.fmu: a test-only FMI 3.0 Co-Simulation FMU with a Binary parameter, for the
+ * orchestrator's tests.
+ *   blob (Binary parameter, start 0102)    blen: its length, bsum: the sum of its bytes,
+ *                                           bfirst: its first byte (-1 when empty)
+ *                                           (Int32 outputs)
+ * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+
+#define TOKEN "{3f1c2a10-0000-4000-8000-values3fmi30}"
+
+typedef struct {
+    double time;
+    unsigned char blob[256];
+    size_t size;
+} Values3;
+
+static void defaults(Values3 *v)
+{
+    v->time = 0.0;
+    v->size = 2;
+    v->blob[0] = 1;
+    v->blob[1] = 2;
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean on, size_t n,
+                               const fmi3String categories[])
+{
+    (void)instance; (void)on; (void)n; (void)categories;
+    return fmi3OK;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String name, fmi3String token,
+    fmi3String resources, fmi3Boolean visible, fmi3Boolean loggingOn,
+    fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+    const fmi3ValueReference required[], size_t nRequired,
+    fmi3InstanceEnvironment env, fmi3LogMessageCallback logger,
+    fmi3IntermediateUpdateCallback intermediate)
+{
+    Values3 *v;
+    (void)name; (void)resources; (void)visible; (void)loggingOn; (void)required;
+    (void)nRequired; (void)intermediate; (void)earlyReturnAllowed; (void)env; (void)logger;
+    (void)eventModeUsed;
+    if (token == NULL || strcmp(token, TOKEN) != 0) {
+        return NULL;
+    }
+    v = (Values3 *)calloc(1, sizeof(Values3));
+    if (v != NULL) {
+        defaults(v);
+    }
+    return v;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolDef,
+    fmi3Float64 tol, fmi3Float64 start, fmi3Boolean stopDef, fmi3Float64 stop)
+{
+    (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    ((Values3 *)instance)->time = start;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { (void)instance; return fmi3OK; }
+fmi3Status fmi3Terminate(fmi3Instance instance) { (void)instance; return fmi3OK; }
+fmi3Status fmi3Reset(fmi3Instance instance) { defaults((Values3 *)instance); return fmi3OK; }
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 t, fmi3Float64 h,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                      fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime)
+{
+    Values3 *v = (Values3 *)instance;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    *eventHandlingNeeded = *terminateSimulation = *earlyReturn = false;
+    v->time = t + h;
+    *lastSuccessfulTime = v->time;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         const size_t sizes[], const fmi3Binary values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    (void)nValues;
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 1 || sizes[i] > sizeof(v->blob)) {
+            return fmi3Error;
+        }
+        memcpy(v->blob, values[i], sizes[i]);
+        v->size = sizes[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        fmi3Int32 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i, j;
+    (void)nValues;
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 2: values[i] = (fmi3Int32)v->size; break;
+        case 3:
+            values[i] = 0;
+            for (j = 0; j < v->size; j++) {
+                values[i] += v->blob[j];
+            }
+            break;
+        case 4: values[i] = v->size ? v->blob[0] : -1; break;
+        default: return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                          fmi3Float64 values[], size_t nValues)
+{
+    size_t i;
+    (void)nValues;
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 0) {
+            return fmi3Error;
+        }
+        values[i] = ((Values3 *)instance)->time;
+    }
+    return fmi3OK;
+}
