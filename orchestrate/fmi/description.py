@@ -27,7 +27,7 @@ VERSIONS = ("2.0", "3.0")
 # Int16 and UInt16 as Integer, Boolean as Boolean (the narrower ones and Boolean converted at
 # their get and set, Variable.fmi_type), an Enumeration as Integer (its items' values on
 # the Integer bus, got and set as Int64); UInt32, Int64, UInt64, Binary keep their FMI 3.0
-# names and are not used (a value of them may not fit the Integer bus)
+# names: set as parameters and start values only (a value of them may not fit the Integer bus)
 _TYPES_3 = {"Float64": REAL, "Float32": REAL, "Int32": INTEGER, "Int8": INTEGER,
             "UInt8": INTEGER, "Int16": INTEGER, "UInt16": INTEGER, "Boolean": BOOLEAN,
             "String": STRING, ENUMERATION: INTEGER}
@@ -35,10 +35,14 @@ _DEFAULT_3 = {REAL: "Float64", INTEGER: "Int32"}
 INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
               "UInt16": (0, 65535), "Int32": (-2**31, 2**31 - 1),
               ENUMERATION: (-2**31, 2**31 - 1)}
+WIDE_RANGES = {"UInt32": (0, 2**32 - 1), "Int64": (-2**63, 2**63 - 1),
+               "UInt64": (0, 2**64 - 1)}
+"""FMI 3.0 integer types wider than the Integer bus: set as parameters and start values only
+(their ranges kept as exact integers)."""
 FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
 MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
-SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING, "Binary"})
+SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING, "Binary", *WIDE_RANGES})
 
 
 class FmuFileError(Exception):
@@ -245,6 +249,13 @@ def _number(text: object) -> float | None:
         return None
 
 
+def _integer(text: object) -> int | None:
+    try:
+        return None if text is None or text == "" else int(str(text))
+    except ValueError:
+        return None
+
+
 def _declared(md: Any) -> dict[str, Declared]:
     """Name -> declared type, range and Enumeration items of every variable (FMI 3.0 Int8 ...
     UInt16 and Float32: the type's own range where none is declared)."""
@@ -262,6 +273,11 @@ def _declared(md: Any) -> dict[str, Declared]:
         if md.fmiVersion != "2.0" and fmi_type in INT_RANGES:
             lo = float(INT_RANGES[fmi_type][0]) if lo is None else lo
             hi = float(INT_RANGES[fmi_type][1]) if hi is None else hi
+        elif md.fmiVersion != "2.0" and fmi_type in WIDE_RANGES:   # exact, not as floats
+            declared_lo, declared_hi = (_integer(getattr(mv, "min", None)),
+                                        _integer(getattr(mv, "max", None)))
+            lo = WIDE_RANGES[fmi_type][0] if declared_lo is None else declared_lo
+            hi = WIDE_RANGES[fmi_type][1] if declared_hi is None else declared_hi
         elif md.fmiVersion != "2.0" and fmi_type == "Float32":
             lo = -FLOAT32_MAX if lo is None else lo
             hi = FLOAT32_MAX if hi is None else hi

@@ -24,7 +24,8 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
 * Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
   and Boolean variables, and the elements of arrays of them, are recorded, connected and
   stimulated; String and Binary variables set as parameters and start values
-  (``fmi3SetString``, ``fmi3SetBinary``); UInt32, Int64 and UInt64 are not used.
+  (``fmi3SetString``, ``fmi3SetBinary``), UInt32, Int64 and UInt64 too (exactly, through
+  fmpy); those three are not recorded or connected (the Integer bus is 32-bit).
 * Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
   after the step that ends at a tick (and at the end of the initialisation),
   ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
@@ -64,6 +65,8 @@ _SCRATCH: dict[str, type] = {BOOLEAN: ctypes.c_bool, "Float32": ctypes.c_float,
                              "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
                              "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16,
                              "Enumeration": ctypes.c_int64}
+_WIDE: dict[str, type] = {"UInt32": ctypes.c_uint32, "Int64": ctypes.c_int64,
+                          "UInt64": ctypes.c_uint64}   # set as parameters and start values
 _C_ELEMENT = {"Float64": "double", "Int32": "int", "Boolean": "_Bool", "Float32": "float",
               "Int8": "signed char", "UInt8": "unsigned char", "Int16": "short",
               "UInt16": "unsigned short", "Int64": "long long"}
@@ -346,6 +349,13 @@ class Slave(Instance):
             texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
             self.call("fmi3SetString", time,
                       lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
+        for kind, element in _WIDE.items():   # wider than the Integer bus: through fmpy
+            wide = by_type.get(kind)
+            if wide:
+                refs = [vr for vr, _ in wide if vr >= 0]
+                vrs_w = (ctypes.c_uint * len(refs))(*refs)
+                vals_w = (element * len(wide))(*(int(v) for _, v in wide))  # type: ignore[call-overload]
+                self._set_wide(kind, vrs_w, vals_w, time)
         blobs = by_type.get("Binary")
         if blobs:   # scalars (an array's elements would need one size per element: as here)
             vrs_b = (ctypes.c_uint * len(blobs))(*(vr for vr, _ in blobs))
@@ -357,6 +367,12 @@ class Slave(Instance):
                 *(ctypes.cast(b, ctypes.POINTER(ctypes.c_uint8)) for b in buffers))
             self.call("fmi3SetBinary", time, lambda: fmu.fmi3SetBinary(
                 c, vrs_b, len(blobs), sizes, pointers, len(blobs)))
+
+    def _set_wide(self, kind: str, vrs: ctypes.Array[ctypes.c_uint],
+                  values: ctypes.Array[ctypes.c_int64], time: float) -> None:
+        setter = getattr(self.fmu, f"fmi3Set{kind}")
+        self.call(f"fmi3Set{kind}", time, lambda: setter(self.fmu.component, vrs, len(vrs),
+                                                         values, len(values)))
 
     def _whole_arrays(self, values: Sequence[tuple[Variable, object]]
                       ) -> list[tuple[Variable, object]]:

@@ -28,7 +28,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.description import Declared, FmuModel, Variable
+from orchestrate.fmi.description import WIDE_RANGES, Declared, FmuModel, Variable
 from orchestrate.scenario.schema import HexValue
 
 Value = bool | int | float | str
@@ -56,6 +56,8 @@ _PY_TYPES = {REAL: "a number", INTEGER: "an integer", BOOLEAN: "true or false",
 def _type_ok(kind: str, d: Declared, value: Value) -> bool:
     if kind == REAL:
         return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind in WIDE_RANGES:
+        return isinstance(value, int) and not isinstance(value, bool)
     if kind == INTEGER:   # Enumeration too: its value, or an item's name
         return (isinstance(value, int) and not isinstance(value, bool)) or (
             d.type == ENUMERATION and isinstance(value, str))
@@ -70,8 +72,9 @@ def settable_value(kind: str, d: Declared, value: Value, ref: str,
     String; Enumeration variables are Integer): the type, then check_value."""
     if not _type_ok(kind, d, value):
         article = "an" if kind[0] in "AEIOU" else "a"
-        raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not "
-                        f"{_PY_TYPES[kind]}", where, f"write {_PY_TYPES[kind]}")
+        wanted = _PY_TYPES.get(kind, "an integer")
+        raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not {wanted}",
+                        where, f"write {wanted}")
     return check_value(d, value, ref, where)
 
 

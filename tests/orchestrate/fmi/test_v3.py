@@ -6,6 +6,7 @@ values; requested termination (terminateSimulation), Discard and its retry; what
 from __future__ import annotations
 
 import math
+import re
 import zipfile
 from pathlib import Path
 
@@ -502,7 +503,7 @@ def test_a_binary_parameter_is_set_from_hex_or_text(values3, tmp_path, blob, exp
     data = {"fmus": {"v": {"path": str(values3), "parameters": params}},
             "experiment": {"stop": 0.02, "step": H}}
     rows = read_csv(_both(data, tmp_path, "blob").csv)
-    assert rows.dtype.names == ("time", "v.blen", "v.bsum", "v.bfirst")   # never recorded
+    assert "v.blob" not in rows.dtype.names and "v.blen" in rows.dtype.names  # not recorded
     assert list(rows["v.blen"]) == [len(expected)] * 3
     assert list(rows["v.bsum"]) == [sum(expected)] * 3
     assert list(rows["v.bfirst"]) == [expected[0] if expected else -1] * 3
@@ -521,3 +522,29 @@ def test_what_a_binary_parameter_refuses(values3, gain3, tmp_path):
         run(values3, {"blob": 3})
     with pytest.raises(UserError, match=r"v\.k is a Real variable; \{hex: \.\.\.\} sets Binary"):
         run(gain3, {"k": {"hex": "00"}})
+
+
+def test_uint32_int64_uint64_parameters_are_set_exactly(values3, tmp_path):
+    big = {"w32": 2**32 - 1, "w64": -(2**53) - 12346, "wu64": 2**64 - 1}
+    data = {"fmus": {"v": {"path": str(values3), "parameters": big}},
+            "experiment": {"stop": 0.02, "step": H}}
+    rows = read_csv(_both(data, tmp_path, "wide").csv)
+    # by hand: the FMU's Float64 copies (exact: w32 < 2^53; w64 = -(2^53) - 12346 is even,
+    # so exactly a double) and C's % 1000003 (truncating) of the 64-bit values
+    assert list(rows["v.d32"]) == [float(2**32 - 1)] * 3
+    assert list(rows["v.d64"]) == [float(-(2**53) - 12346)] * 3
+    assert float(-(2**53) - 12346) == -(2**53) - 12346
+    assert list(rows["v.m64"]) == [-((2**53 + 12346) % 1000003)] * 3
+    assert list(rows["v.mu64"]) == [(2**64 - 1) % 1000003] * 3
+    start = read_csv(_both({**data, "fmus": {"v": {"path": str(values3)}}}, tmp_path,
+                           "start").csv)
+    assert list(start["v.d32"][:1]) == [7.0] and list(start["v.m64"][:1]) == [-7]
+    for name, value, bounds in (("w32", 2**32, "[0, 4294967295]"), ("wu64", -1, "[0, "),
+                                ("w64", 2**63, "[-9223372036854775808, 9223372036854775807]")):
+        with pytest.raises(UserError, match=rf"v\.{name} = {value} is outside the range the "
+                                            rf"FMU declares, {re.escape(bounds)}"):
+            run_scenario(scenario_from_dict({**data, "fmus": {"v": {
+                "path": str(values3), "parameters": {name: value}}}}, base_dir=tmp_path))
+    with pytest.raises(UserError, match=r"v\.w64 is an Int64 variable; 1\.5 is not an integer"):
+        run_scenario(scenario_from_dict({**data, "fmus": {"v": {
+            "path": str(values3), "parameters": {"w64": 1.5}}}}, base_dir=tmp_path))

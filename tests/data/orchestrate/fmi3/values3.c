@@ -3,6 +3,9 @@
  *   blob (Binary parameter, start 0102)    blen: its length, bsum: the sum of its bytes,
  *                                           bfirst: its first byte (-1 when empty)
  *                                           (Int32 outputs)
+ *   w32 (UInt32), w64 (Int64), wu64 (UInt64) parameters   d32, d64: w32, w64 as Float64;
+ *                                           m64 = w64 % 1000003, mu64 = wu64 % 1000003 (C's
+ *                                           %, Int32 outputs)
  * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +18,9 @@ typedef struct {
     double time;
     unsigned char blob[256];
     size_t size;
+    fmi3UInt32 w32;
+    fmi3Int64 w64;
+    fmi3UInt64 wu64;
 } Values3;
 
 static void defaults(Values3 *v)
@@ -23,6 +29,9 @@ static void defaults(Values3 *v)
     v->size = 2;
     v->blob[0] = 1;
     v->blob[1] = 2;
+    v->w32 = 7;
+    v->w64 = -7;
+    v->wu64 = 7;
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -114,6 +123,8 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
             }
             break;
         case 4: values[i] = v->size ? v->blob[0] : -1; break;
+        case 10: values[i] = (fmi3Int32)(v->w64 % 1000003); break;
+        case 11: values[i] = (fmi3Int32)(v->wu64 % 1000003u); break;
         default: return fmi3Error;
         }
     }
@@ -126,10 +137,60 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     size_t i;
     (void)nValues;
     for (i = 0; i < n; i++) {
-        if (vr[i] != 0) {
+        switch (vr[i]) {
+        case 0: values[i] = ((Values3 *)instance)->time; break;
+        case 8: values[i] = (double)((Values3 *)instance)->w32; break;
+        case 9: values[i] = (double)((Values3 *)instance)->w64; break;
+        default: return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         const fmi3UInt32 values[], size_t nValues)
+{
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 5) {
             return fmi3Error;
         }
-        values[i] = ((Values3 *)instance)->time;
+        ((Values3 *)instance)->w32 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        const fmi3Int64 values[], size_t nValues)
+{
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 6) {
+            return fmi3Error;
+        }
+        ((Values3 *)instance)->w64 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         const fmi3UInt64 values[], size_t nValues)
+{
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        if (vr[i] != 7) {
+            return fmi3Error;
+        }
+        ((Values3 *)instance)->wu64 = values[i];
     }
     return fmi3OK;
 }
