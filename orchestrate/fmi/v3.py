@@ -404,8 +404,31 @@ class Slave(Instance):
         self.call("fmi3ExitInitializationMode", time,
                   lambda: self.fmu.fmi3ExitInitializationMode(self.fmu.component))
         self.state = SlaveState.STEPPING
+        self._check_intervals(time)
         if self.events is not None:
             self._event_iteration(time, enter=False, tick=0)
+
+    def _check_intervals(self, time: float) -> None:
+        """The intervals of fixed and tunable clocks as the FMU reports them when the
+        initialisation ends (``fmi3GetIntervalDecimal``, in Event Mode) must be the model
+        description's, which the run's ticks follow: FmuFailure otherwise (a changed
+        interval is not followed)."""
+        clocks = [c for c in self.model.clocks if c.interval_variability != "constant"]
+        if not clocks:
+            return
+        vrs = (ctypes.c_uint * len(clocks))(*(c.vr for c in clocks))
+        intervals = (ctypes.c_double * len(clocks))()
+        qualifiers = (ctypes.c_int * len(clocks))()
+        self.call("fmi3GetIntervalDecimal", time, lambda: self.fmu.fmi3GetIntervalDecimal(
+            self.fmu.component, vrs, len(clocks), intervals, qualifiers))
+        for clock, interval, qualifier in zip(clocks, intervals, qualifiers, strict=True):
+            known = qualifier != 0   # fmi3IntervalNotYetKnown
+            if known and abs(interval - clock.interval) > 1e-9 * clock.interval:
+                raise FmuFailure(self.name, "fmi3GetIntervalDecimal", Status.ERROR, time,
+                                 f"the clock {clock.name} has the interval {interval!r} s; "
+                                 f"the run's ticks follow its intervalDecimal "
+                                 f"{clock.interval!r} s (a changed interval is not "
+                                 f"followed)")
 
     def terminate(self, time: float) -> None:
         if self.state in (SlaveState.STEPPING, SlaveState.DISCARDED):

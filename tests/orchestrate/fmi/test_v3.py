@@ -548,3 +548,16 @@ def test_uint32_int64_uint64_parameters_are_set_exactly(values3, tmp_path):
     with pytest.raises(UserError, match=r"v\.w64 is an Int64 variable; 1\.5 is not an integer"):
         run_scenario(scenario_from_dict({**data, "fmus": {"v": {
             "path": str(values3), "parameters": {"w64": 1.5}}}}, base_dir=tmp_path))
+
+
+def test_an_interval_the_fmu_reports_otherwise_stops_the_run(clocks3, tmp_path):
+    """cout is fixed: its interval is got with fmi3GetIntervalDecimal when the
+    initialisation ends; Clocks3 reports 0.1 s, so a model description saying 0.2 s is no
+    schedule the run can follow."""
+    other = _edited(clocks3, tmp_path / "Other.fmu", 'intervalDecimal="0.1"',
+                    'intervalDecimal="0.2"')
+    data = {**_clocked(other), "output": {"dir": str(tmp_path / "o"), "plot": False}}
+    result = run_scenario(scenario_from_dict(data, base_dir=tmp_path))
+    assert not result.ok
+    assert "the clock cout has the interval 0.1 s; the run's ticks follow its " \
+           "intervalDecimal 0.2 s" in str(result.failure)
