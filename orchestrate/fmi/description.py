@@ -70,6 +70,7 @@ class Variable:
     fmi_type: str | None = None   # FMI 3.0 Float32, Int8, UInt8, Int16, UInt16 (else None)
     array: str | None = None      # an element of this FMI 3.0 array variable ...
     element: int = 0              # ... at this flat (row-major) position
+    clocks: tuple[str, ...] = ()  # FMI 3.0: the clocks the variable is clocked by (names)
 
     @property
     def settable_before_init(self) -> bool:
@@ -344,9 +345,10 @@ def _elements(array: Variable, shape: tuple[int, ...]) -> list[Variable]:
 _PERIODIC = ("constant", "fixed", "tunable")
 
 
-def _clock_attributes(path: Path) -> dict[str, dict[str, str]]:
-    """Name -> the attributes of every <Clock> of the FMU's modelDescription.xml (fmpy does
-    not keep intervalDecimal and shiftDecimal)."""
+def _variable_attributes(path: Path) -> dict[str, dict[str, str]]:
+    """Name -> the attributes of every variable of the FMU's modelDescription.xml (fmpy does
+    not keep a <Clock>'s intervalDecimal and shiftDecimal, nor the clocks attribute); the
+    element's name under the key "tag"."""
     from lxml import etree
 
     with zipfile.ZipFile(path) as zf:
@@ -354,11 +356,20 @@ def _clock_attributes(path: Path) -> dict[str, dict[str, str]]:
     variables = root.find("ModelVariables")
     if variables is None:
         return {}
-    return {str(e.get("name")): {str(k): str(v) for k, v in e.attrib.items()}
-            for e in variables if e.tag == "Clock"}
+    return {str(e.get("name")): {"tag": str(e.tag), **{str(k): str(v)
+                                                      for k, v in e.attrib.items()}}
+            for e in variables if isinstance(e.tag, str)}
 
 
-def _clocks(md: Any, path: Path) -> tuple[Clock, ...]:
+def _clocked_by(attributes: dict[str, dict[str, str]]) -> dict[str, tuple[str, ...]]:
+    """Variable -> the names of the clocks its clocks attribute names (by value reference)."""
+    names = {a.get("valueReference"): name for name, a in attributes.items()
+             if a["tag"] == "Clock"}
+    return {name: tuple(names.get(vr, vr) for vr in a["clocks"].split())
+            for name, a in attributes.items() if a.get("clocks")}
+
+
+def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]:
     """The FMU's clocks; FmuFileError for one the master cannot activate (docs/scenario.md,
     "FMI 3.0", clocks): not time-based periodic, no intervalDecimal, no event mode."""
     if md.fmiVersion == "2.0" or not any(str(mv.type) == "Clock" for mv in md.modelVariables):
@@ -371,7 +382,9 @@ def _clocks(md: Any, path: Path) -> tuple[Clock, ...]:
         raise FmuFileError("declares clocks but no event mode (hasEventMode); orchestrate "
                            "activates clocks in Event Mode", "export the FMU with event mode")
     out: list[Clock] = []
-    for name, a in _clock_attributes(path).items():
+    for name, a in attributes.items():
+        if a["tag"] != "Clock":
+            continue
         kind = a.get("intervalVariability", "")
         if kind not in _PERIODIC:
             raise FmuFileError(f"declares the clock {name} with intervalVariability "
@@ -427,7 +440,11 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         raise FmuFileError(f"has no binary for {fmpy.platform} (it has: "
                            f"{', '.join(platforms) or 'none'})",
                            "rebuild the FMU for this platform")
-    clocks = _clocks(md, path)
+    has_clocks = md.fmiVersion != "2.0" and any(str(mv.type) == "Clock"
+                                                for mv in md.modelVariables)
+    attributes = _variable_attributes(path) if has_clocks else {}
+    clocks = _clocks(md, attributes)
+    clocked = _clocked_by(attributes)
     variables: dict[str, Variable] = {}
     arrays: dict[str, tuple[str, ...]] = {}
     declared = _declared(md)
@@ -439,7 +456,7 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
             causality=str(mv.causality), variability=str(mv.variability),
             initial=mv.initial, start=None if mv.start is None else str(mv.start),
             unit=_unit(mv), description=mv.description,
-            fmi_type=_fmi_type(mv, md.fmiVersion))
+            fmi_type=_fmi_type(mv, md.fmiVersion), clocks=clocked.get(str(mv.name), ()))
         if not getattr(mv, "dimensions", None):
             variables[mv.name] = one
             continue

@@ -48,11 +48,16 @@ def describe(path: Path) -> str:
         if v.causality == "output":
             deps = model.depends.get(v.name, ())
             note += f" [depends on {', '.join(deps)}]" if deps else ""
+        if v.clocks:
+            note += f" [clocked by {', '.join(v.clocks)}]"
         rows.append((v.name, v.causality, v.variability, v.fmi_type or v.type, v.unit or "",
                      v.start if v.start is not None else "", note))
     widths = [max(len(r[i]) for r in rows) for i in range(6)]
     for r in rows:
         lines.append("  " + "  ".join(r[i].ljust(widths[i]) for i in range(6)) + "  " + r[6])
+    for c in model.clocks:
+        lines.append(f"  clock {c.name}: {c.causality}, {c.interval_variability}, ticks at "
+                     f"{c.shift!r} + n * {c.interval!r} s")
     feed = sorted(model.feedthrough_inputs())
     lines.append(f"  direct feedthrough from inputs: {', '.join(feed) if feed else 'none'}")
     return "\n".join(line.rstrip() for line in lines)

@@ -17,6 +17,7 @@ import pytest
 from orchestrate import UserError, run_scenario, scenario_from_dict
 from orchestrate.control.evaluator import NotLinearizable, interface
 from orchestrate.fmi.description import FmuFileError, read_model
+from orchestrate.fmi.info import describe
 from orchestrate.run.recorder import read_csv
 from tests.data.orchestrate import helpers
 
@@ -414,6 +415,11 @@ def test_periodic_clocks_are_activated_at_their_ticks_by_hand(clocks3, tmp_path)
             for c in model.clocks] == [("cin", "input", "constant", 0.05, 0.0),
                                        ("cout", "output", "fixed", 0.1, 0.03)]
     assert "cin" not in model.variables and "cout" not in model.variables
+    assert model.variables["count"].clocks == ("cin",)
+    assert model.variables["sample"].clocks == ("cout",) and model.variables["u"].clocks == ()
+    listing = describe(clocks3)
+    assert "clock cout: output, fixed, ticks at 0.03 + n * 0.1 s" in listing
+    assert "[clocked by cin]" in listing
     data = read_csv(_both(_clocked(clocks3), tmp_path, "clocks").csv)
     k = np.rint(data["time"] / H).astype(int)
     assert list(k) == list(range(51))
