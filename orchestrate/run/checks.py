@@ -24,11 +24,12 @@ from __future__ import annotations
 import difflib
 import math
 import os
-from collections.abc import Sequence
-from typing import NamedTuple
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple, Protocol
 
 from orchestrate.errors import Location, UserError
 from orchestrate.fmi.description import WIDE_RANGES, Declared, FmuModel, Variable
+from orchestrate.run.graph import VarRef
 from orchestrate.scenario.schema import HexValue
 
 Value = bool | int | float | str
@@ -132,6 +133,11 @@ def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> 
 # ---- capabilities -----------------------------------------------------------------------------
 
 
+class HasWhere(Protocol):
+    @property
+    def where(self) -> Location: ...
+
+
 class Use(NamedTuple):
     """One instance of a system, as the capability checks see it."""
 
@@ -206,6 +212,19 @@ def check_clocks(use: Use, step: float) -> None:
                             f"does not shorten steps to reach a tick)", use.where,
                             "choose an experiment.step that divides the clock's interval and "
                             "shift")
+
+
+def check_clocked_inputs(models: Mapping[str, FmuModel],
+                         inputs_set: Mapping[VarRef, HasWhere]) -> None:
+    """A clocked input (FMI 3.0: one with a clocks attribute) may be set only when its clock
+    ticks; the master sets inputs before every step: refused when connected or stimulated."""
+    for ref, source in inputs_set.items():
+        var = models[ref.instance].variables.get(ref.variable)
+        if var is not None and var.clocks:
+            raise UserError(f"{ref} is an input clocked by {', '.join(var.clocks)}: it may be "
+                            f"set only at its clock's ticks, and orchestrate sets inputs "
+                            f"before every step (clocked inputs are not supported yet)",
+                            source.where, f"leave {ref} unconnected and unstimulated")
 
 
 # ---- result size ------------------------------------------------------------------------------

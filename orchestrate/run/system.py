@@ -32,6 +32,7 @@ from orchestrate.run.checks import (
     Use,
     binary_value,
     check_capabilities,
+    check_clocked_inputs,
     check_result_size,
     declared_variables,
     settable_value,
@@ -518,6 +519,7 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
     inputs_set: dict[VarRef, Connection | StimulusDef] = {**connected}
     inputs_set.update({s.target: s for s in stimuli})
     check_whole_arrays(instances, inputs_set)
+    check_clocked_inputs(models_of(instances), inputs_set)
     record = _record(scenario, instances, set(inputs_set))
     _check_plots(scenario, record, connections)
     exp = scenario.experiment

@@ -567,3 +567,16 @@ def test_an_interval_the_fmu_reports_otherwise_stops_the_run(clocks3, tmp_path):
     assert not result.ok
     assert "the clock cout has the interval 0.1 s; the run's ticks follow its " \
            "intervalDecimal 0.2 s" in str(result.failure)
+
+
+def test_a_clocked_input_that_is_connected_or_stimulated_is_refused(clocks3, tmp_path):
+    clocked = _edited(clocks3, tmp_path / "ClockedInput.fmu",
+                      'name="u" valueReference="5" causality="input"',
+                      'name="u" valueReference="5" causality="input" clocks="1"')
+    assert read_model(clocked).variables["u"].clocks == ("cin",)
+    with pytest.raises(UserError, match=r"c\.u is an input clocked by cin: it may be set "
+                                        r"only at its clock's ticks"):
+        _run(_clocked(clocked), tmp_path, "clocked_input", "python")
+    # unstimulated, it keeps its start value and the run goes ahead
+    plain = {**_clocked(clocked), "stimuli": {}}
+    assert read_csv(_run(plain, tmp_path, "unset", "python").csv)["c.sample"][-1] == 0.0
