@@ -5,7 +5,9 @@ declared range; capability flags; the default experiment; direct dependencies of
 ``read_model`` reads it with fmpy's parser (``fmpy.read_model_description``, one parser and
 one ``ModelDescription`` class for every FMI version) and refuses what the master cannot run:
 no FMU, an FMI version no version module serves (``VERSIONS``), Model Exchange only (unless
-asked for), no binary for this platform.
+asked for), no binary for this platform, FMI 3.0 clocks that are not time-based periodic.
+What fmpy does not keep (a <Clock>'s intervalDecimal and shiftDecimal, the clocks attribute of
+clocked variables) is read from the XML with lxml.
 """
 
 from __future__ import annotations
