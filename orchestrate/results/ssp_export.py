@@ -76,6 +76,10 @@ class ExportSummary:
     resources: tuple[str, ...]
 
 
+NOT_EXPORTED = frozenset({"Binary", "UInt32", "Int64", "UInt64"})
+"""FMI 3.0 types a scenario sets whose values export-ssp does not carry (yet)."""
+
+
 def _stimulus_start(system: System) -> dict[tuple[str, str], object]:
     """The value each stimulated input gets for the first step (bound in the SSP, so that an
     importer that knows nothing of stimuli starts from it)."""
@@ -156,6 +160,12 @@ def build_ssd(system: System, fmu_sources: Mapping[str, str],
                                 source=fmu_sources[name], implementation="CoSimulation")
         bound: dict[str, tuple[Variable, object]] = {}
         for var, value in inst.values:
+            if var.type in NOT_EXPORTED:
+                raise UserError(f"{name}.{var.name} is a {var.type} variable: its value has "
+                                f"no SSP parameter type orchestrate writes (Real, Integer, "
+                                f"Boolean, String)", system.scenario.where("fmus", name),
+                                "leave it at the FMU's start value, or run the scenario "
+                                "itself rather than an SSP package of it")
             bound[var.name] = (var, value)
         for (iname, vname), value in start_of_stimulus.items():
             if iname != name:

@@ -580,3 +580,15 @@ def test_a_clocked_input_that_is_connected_or_stimulated_is_refused(clocks3, tmp
     # unstimulated, it keeps its start value and the run goes ahead
     plain = {**_clocked(clocked), "stimuli": {}}
     assert read_csv(_run(plain, tmp_path, "unset", "python").csv)["c.sample"][-1] == 0.0
+
+
+def test_export_ssp_refuses_binary_and_wide_integer_values(values3, tmp_path):
+    for name, value in (("blob", "AB"), ("w64", 5)):
+        scenario = tmp_path / f"{name}.yaml"
+        scenario.write_text(f"fmus:\n  v:\n    path: {values3}\n    parameters: {{{name}: "
+                            f"{value}}}\nexperiment: {{stop: 0.1, step: 0.01}}\n",
+                            encoding="utf-8")
+        proc = helpers.cli("export-ssp", str(scenario), "-o", f"{name}.ssp", cwd=tmp_path)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr
+        assert f"v.{name} is a" in proc.stderr + proc.stdout
+        assert not (tmp_path / f"{name}.ssp").exists()
