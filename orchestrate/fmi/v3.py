@@ -359,7 +359,8 @@ class Slave(Instance):
         blobs = by_type.get("Binary")
         if blobs:   # scalars (an array's elements would need one size per element: as here)
             vrs_b = (ctypes.c_uint * len(blobs))(*(vr for vr, _ in blobs))
-            data = [bytes(v) for _, v in blobs]  # type: ignore[call-overload]
+            data = [v.encode("utf-8") if isinstance(v, str) else bytes(v)  # type: ignore[call-overload]
+                    for _, v in blobs]   # text (a sweep's override): its UTF-8 bytes
             buffers = [(ctypes.c_uint8 * max(len(d), 1)).from_buffer_copy(d or b"\0")
                        for d in data]
             sizes = (ctypes.c_size_t * len(blobs))(*(len(d) for d in data))
