@@ -5,7 +5,9 @@ declared range; capability flags; the default experiment; direct dependencies of
 ``read_model`` reads it with fmpy's parser (``fmpy.read_model_description``, one parser and
 one ``ModelDescription`` class for every FMI version) and refuses what the master cannot run:
 no FMU, an FMI version no version module serves (``VERSIONS``), Model Exchange only (unless
-asked for), no binary for this platform.
+asked for), no binary for this platform, FMI 3.0 clocks that are not time-based periodic.
+What fmpy does not keep (a <Clock>'s intervalDecimal and shiftDecimal, the clocks attribute of
+clocked variables) is read from the XML with lxml.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ VERSIONS = ("2.0", "3.0")
 # Int16 and UInt16 as Integer, Boolean as Boolean (the narrower ones and Boolean converted at
 # their get and set, Variable.fmi_type), an Enumeration as Integer (its items' values on
 # the Integer bus, got and set as Int64); UInt32, Int64, UInt64, Binary keep their FMI 3.0
-# names and are not used (a value of them may not fit the Integer bus)
+# names: set as parameters and start values only (a value of them may not fit the Integer bus)
 _TYPES_3 = {"Float64": REAL, "Float32": REAL, "Int32": INTEGER, "Int8": INTEGER,
             "UInt8": INTEGER, "Int16": INTEGER, "UInt16": INTEGER, "Boolean": BOOLEAN,
             "String": STRING, ENUMERATION: INTEGER}
@@ -35,10 +37,14 @@ _DEFAULT_3 = {REAL: "Float64", INTEGER: "Int32"}
 INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
               "UInt16": (0, 65535), "Int32": (-2**31, 2**31 - 1),
               ENUMERATION: (-2**31, 2**31 - 1)}
+WIDE_RANGES = {"UInt32": (0, 2**32 - 1), "Int64": (-2**63, 2**63 - 1),
+               "UInt64": (0, 2**64 - 1)}
+"""FMI 3.0 integer types wider than the Integer bus: set as parameters and start values only
+(their ranges kept as exact integers)."""
 FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
 MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
-SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING})
+SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING, "Binary", *WIDE_RANGES})
 
 
 class FmuFileError(Exception):
@@ -66,6 +72,7 @@ class Variable:
     fmi_type: str | None = None   # FMI 3.0 Float32, Int8, UInt8, Int16, UInt16 (else None)
     array: str | None = None      # an element of this FMI 3.0 array variable ...
     element: int = 0              # ... at this flat (row-major) position
+    clocks: tuple[str, ...] = ()  # FMI 3.0: the clocks the variable is clocked by (names)
 
     @property
     def settable_before_init(self) -> bool:
@@ -88,6 +95,19 @@ class Variable:
             return int(self.start)
         except ValueError:
             return None
+
+
+@dataclass(frozen=True)
+class Clock:
+    """An FMI 3.0 time-based periodic clock (``<Clock>``): its interval and shift [s] as the
+    model description states them (intervalDecimal, shiftDecimal)."""
+
+    name: str
+    vr: int
+    causality: str                 # input (the master activates it) or output
+    interval_variability: str      # constant, fixed or tunable
+    interval: float
+    shift: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -149,6 +169,7 @@ class FmuModel:
     """FMI 3.0 array variable -> its elements' names (a[1], a[2]; m[1,1], m[1,2], ...), which
     are the variables the master uses (its sizes: the dimensions' start values)."""
     structural: frozenset[str] = frozenset()   # parameters that size an array
+    clocks: tuple[Clock, ...] = ()             # FMI 3.0 time-based periodic clocks
 
     @property
     def model_name(self) -> str:
@@ -231,6 +252,13 @@ def _number(text: object) -> float | None:
         return None
 
 
+def _integer(text: object) -> int | None:
+    try:
+        return None if text is None or text == "" else int(str(text))
+    except ValueError:
+        return None
+
+
 def _declared(md: Any) -> dict[str, Declared]:
     """Name -> declared type, range and Enumeration items of every variable (FMI 3.0 Int8 ...
     UInt16 and Float32: the type's own range where none is declared)."""
@@ -248,6 +276,11 @@ def _declared(md: Any) -> dict[str, Declared]:
         if md.fmiVersion != "2.0" and fmi_type in INT_RANGES:
             lo = float(INT_RANGES[fmi_type][0]) if lo is None else lo
             hi = float(INT_RANGES[fmi_type][1]) if hi is None else hi
+        elif md.fmiVersion != "2.0" and fmi_type in WIDE_RANGES:   # exact, not as floats
+            declared_lo, declared_hi = (_integer(getattr(mv, "min", None)),
+                                        _integer(getattr(mv, "max", None)))
+            lo = WIDE_RANGES[fmi_type][0] if declared_lo is None else declared_lo
+            hi = WIDE_RANGES[fmi_type][1] if declared_hi is None else declared_hi
         elif md.fmiVersion != "2.0" and fmi_type == "Float32":
             lo = -FLOAT32_MAX if lo is None else lo
             hi = FLOAT32_MAX if hi is None else hi
@@ -311,16 +344,64 @@ def _elements(array: Variable, shape: tuple[int, ...]) -> list[Variable]:
     return out
 
 
-def _refused(md: Any) -> tuple[str, str] | None:
-    """What of an FMU the master cannot run at all (message, fix), or None."""
-    if md.fmiVersion == "2.0":
-        return None
-    clocks = [str(mv.name) for mv in md.modelVariables if str(mv.type) == "Clock"]
-    if clocks:
-        return (f"declares clocks ({', '.join(clocks)}); orchestrate runs FMI 3.0 "
-                "Co-Simulation FMUs without clocks (clock activation is not supported yet)",
-                "export the FMU without clocks, or run it in an importer that activates them")
-    return None
+_PERIODIC = ("constant", "fixed", "tunable")
+
+
+def _variable_attributes(path: Path) -> dict[str, dict[str, str]]:
+    """Name -> the attributes of every variable of the FMU's modelDescription.xml (fmpy does
+    not keep a <Clock>'s intervalDecimal and shiftDecimal, nor the clocks attribute); the
+    element's name under the key "tag"."""
+    from lxml import etree
+
+    with zipfile.ZipFile(path) as zf:
+        root = etree.fromstring(zf.read("modelDescription.xml"))
+    variables = root.find("ModelVariables")
+    if variables is None:
+        return {}
+    return {str(e.get("name")): {"tag": str(e.tag), **{str(k): str(v)
+                                                      for k, v in e.attrib.items()}}
+            for e in variables if isinstance(e.tag, str)}
+
+
+def _clocked_by(attributes: dict[str, dict[str, str]]) -> dict[str, tuple[str, ...]]:
+    """Variable -> the names of the clocks its clocks attribute names (by value reference)."""
+    names = {a.get("valueReference"): name for name, a in attributes.items()
+             if a["tag"] == "Clock"}
+    return {name: tuple(names.get(vr, vr) for vr in a["clocks"].split())
+            for name, a in attributes.items() if a.get("clocks")}
+
+
+def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]:
+    """The FMU's clocks; FmuFileError for one the master cannot activate (docs/scenario.md,
+    "FMI 3.0", clocks): not time-based periodic, no intervalDecimal, no event mode."""
+    if md.fmiVersion == "2.0" or not any(str(mv.type) == "Clock" for mv in md.modelVariables):
+        return ()
+    fix = ("export the FMU with time-based periodic clocks (intervalVariability constant, "
+           "fixed or tunable, with intervalDecimal), or run it in an importer that supports "
+           "triggered clocks")
+    cs = md.coSimulation
+    if cs is None or not getattr(cs, "hasEventMode", False):
+        raise FmuFileError("declares clocks but no event mode (hasEventMode); orchestrate "
+                           "activates clocks in Event Mode", "export the FMU with event mode")
+    out: list[Clock] = []
+    for name, a in attributes.items():
+        if a["tag"] != "Clock":
+            continue
+        kind = a.get("intervalVariability", "")
+        if kind not in _PERIODIC:
+            raise FmuFileError(f"declares the clock {name} with intervalVariability "
+                               f"\"{kind}\"; orchestrate activates time-based periodic clocks "
+                               f"only (constant, fixed, tunable): triggered, changing and "
+                               f"countdown clocks are not supported", fix)
+        interval = _number(a.get("intervalDecimal"))
+        shift = _number(a.get("shiftDecimal")) or 0.0
+        if interval is None or interval <= 0.0 or shift < 0.0:
+            raise FmuFileError(f"declares the periodic clock {name} without a positive "
+                               f"intervalDecimal (and shiftDecimal >= 0); orchestrate needs "
+                               f"the clock's ticks before the run", fix)
+        out.append(Clock(name, int(a.get("valueReference", "0")), a.get("causality", "local"),
+                         kind, interval, shift))
+    return tuple(out)
 
 
 def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
@@ -361,19 +442,23 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         raise FmuFileError(f"has no binary for {fmpy.platform} (it has: "
                            f"{', '.join(platforms) or 'none'})",
                            "rebuild the FMU for this platform")
-    refused = _refused(md)
-    if refused is not None:
-        raise FmuFileError(*refused)
+    has_clocks = md.fmiVersion != "2.0" and any(str(mv.type) == "Clock"
+                                                for mv in md.modelVariables)
+    attributes = _variable_attributes(path) if has_clocks else {}
+    clocks = _clocks(md, attributes)
+    clocked = _clocked_by(attributes)
     variables: dict[str, Variable] = {}
     arrays: dict[str, tuple[str, ...]] = {}
     declared = _declared(md)
     for mv in md.modelVariables:
+        if str(mv.type) == "Clock":     # activated by the master, not moved (FmuModel.clocks)
+            continue
         one = Variable(
             name=mv.name, vr=int(mv.valueReference), type=_type_name(mv, md.fmiVersion),
             causality=str(mv.causality), variability=str(mv.variability),
             initial=mv.initial, start=None if mv.start is None else str(mv.start),
             unit=_unit(mv), description=mv.description,
-            fmi_type=_fmi_type(mv, md.fmiVersion))
+            fmi_type=_fmi_type(mv, md.fmiVersion), clocks=clocked.get(str(mv.name), ()))
         if not getattr(mv, "dimensions", None):
             variables[mv.name] = one
             continue
@@ -393,10 +478,11 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
     depends: dict[str, tuple[str, ...]] = {v.name: inputs for v in variables.values()
                                            if v.causality == "output"}
     for unknown in md.outputs:
-        if unknown.variable is None:
+        if unknown.variable is None or str(unknown.variable.type) == "Clock":
             continue
         if unknown.dependencies is not None:  # absent attribute: depends on every input
-            deps = names([d.name for d in unknown.dependencies if d.causality == "input"])
+            deps = names([d.name for d in unknown.dependencies
+                          if d.causality == "input" and str(d.type) != "Clock"])
             for output in names([unknown.variable.name]):
                 depends[output] = deps
     cs = _capabilities(md.coSimulation, "CoSimulation")
@@ -410,7 +496,7 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
                     default_experiment=_default_experiment(md), declared=declared,
                     generation_tool=md.generationTool, states=_states(md),
                     moved=MOVED_2 if md.fmiVersion == "2.0" else MOVED_3,
-                    arrays=arrays, structural=structural)
+                    arrays=arrays, structural=structural, clocks=clocks)
 
 
 def variable_hint(word: str, model: FmuModel, preferred: Sequence[str], what: str) -> str:

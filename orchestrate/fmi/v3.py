@@ -23,8 +23,13 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   requested termination does (``terminate_flag``).
 * Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
   and Boolean variables, and the elements of arrays of them, are recorded, connected and
-  stimulated; String variables set as parameters and start values; UInt32, Int64, UInt64,
-  Binary and clocks are not used.
+  stimulated; String and Binary variables set as parameters and start values
+  (``fmi3SetString``, ``fmi3SetBinary``), UInt32, Int64 and UInt64 too (exactly, through
+  fmpy); those three are not recorded or connected (the Integer bus is 32-bit).
+* Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
+  after the step that ends at a tick (and at the end of the initialisation),
+  ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
+  the output clocks after them; both step loops emit the same (algorithms._events).
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.fmi.instance import (
     C_TRUE,
     LOG_TARGETS,
+    ClockTick,
     EventCalls,
     Instance,
     RawCall,
@@ -59,6 +65,8 @@ _SCRATCH: dict[str, type] = {BOOLEAN: ctypes.c_bool, "Float32": ctypes.c_float,
                              "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
                              "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16,
                              "Enumeration": ctypes.c_int64}
+_WIDE: dict[str, type] = {"UInt32": ctypes.c_uint32, "Int64": ctypes.c_int64,
+                          "UInt64": ctypes.c_uint64}   # set as parameters and start values
 _C_ELEMENT = {"Float64": "double", "Int32": "int", "Boolean": "_Bool", "Float32": "float",
               "Int8": "signed char", "UInt8": "unsigned char", "Int16": "short",
               "UInt16": "unsigned short", "Int64": "long long"}
@@ -86,12 +94,17 @@ VERSION = Version(
     name="3.0",
     c_types={**_GET_SET_TYPES, "fmi3DoStep": "fmi3DoStepTYPE",
              "fmi3EnterEventMode": "fmi3ModeTYPE", "fmi3EnterStepMode": "fmi3ModeTYPE",
-             "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE"},
+             "fmi3UpdateDiscreteStates": "fmi3UpdateDiscreteStatesTYPE",
+             "fmi3SetClock": "fmi3SetClockTYPE", "fmi3GetClock": "fmi3GetClockTYPE"},
     c_typedefs={
         **_GET_SET_DEFS,
         "fmi3DoStepTYPE": "typedef int (*fmi3DoStepTYPE)(void *, double, double, _Bool, "
                           "_Bool *, _Bool *, _Bool *, double *);",
         "fmi3ModeTYPE": "typedef int (*fmi3ModeTYPE)(void *);",
+        "fmi3SetClockTYPE": "typedef int (*fmi3SetClockTYPE)(void *, const unsigned int *, "
+                            "size_t, const _Bool *);",
+        "fmi3GetClockTYPE": "typedef int (*fmi3GetClockTYPE)(void *, const unsigned int *, "
+                            "size_t, _Bool *);",
         "fmi3UpdateDiscreteStatesTYPE": "typedef int (*fmi3UpdateDiscreteStatesTYPE)(void *, "
                                         "_Bool *, _Bool *, _Bool *, _Bool *, _Bool *, "
                                         "double *);"},
@@ -212,6 +225,21 @@ class Slave(Instance):
     def call_name(self, function: str) -> str:
         return call_name(function)
 
+    def schedule_clocks(self, step: float) -> None:
+        """The ticks of the clocks in communication steps (interval and shift rounded to
+        whole steps; orchestrate.run.checks.clock_steps has refused any that are not)."""
+        dll: ctypes.CDLL = self.fmu.dll
+        ticks: list[ClockTick] = []
+        for clock in self.model.clocks:
+            is_input = clock.causality == "input"
+            name = "fmi3SetClock" if is_input else "fmi3GetClock"
+            ticks.append(ClockTick(
+                name=clock.name, is_input=is_input, call=_raw(dll, name),
+                vrs=(ctypes.c_uint * 1)(clock.vr), n=ctypes.c_size_t(1),
+                values=(ctypes.c_bool * 1)(True), shift=round(clock.shift / step),
+                period=round(clock.interval / step)))
+        self.ticks = tuple(ticks)
+
     def call(self, function: str, time: float, action: Callable[[], object]) -> None:
         """Run one fmpy call; FmuFailure on Discard, Error or Fatal; a Warning is counted."""
         try:
@@ -234,18 +262,29 @@ class Slave(Instance):
                     1.0 + abs(reached)) >= ev.next_time.value):
                 self._event_iteration(t, enter=True)
 
-    def _event_iteration(self, t: float, enter: bool) -> None:
-        """Event Mode (entered unless the instance is in it already): discrete states
-        updated until none needs it again; then Step Mode."""
+    def _event_iteration(self, t: float, enter: bool, tick: int | None = None) -> None:
+        """Event Mode (entered unless the instance is in it already): the input clocks that
+        tick at t_tick set active, discrete states updated until none needs it again, the
+        output clocks that tick got; then Step Mode."""
         ev = self.events
         assert ev is not None
         if enter:
             self.check(ev.enter.name, ev.enter.function(self.component), t)
+        ticking = [c for c in self.ticks if c.ticks(tick)] if tick is not None else []
+        for clock in ticking:   # as the step loop does (orchestrate.run.algorithms._events)
+            if clock.is_input:
+                clock.values[0] = True
+                self.check(clock.call.name, clock.call.function(
+                    self.component, clock.vrs, clock.n, clock.values), t)
         while True:
             self.check(ev.update.name, ev.update.function(self.component,
                                                           *ev.update_pointers), t)
             if not ev.again.value:
                 break
+        for clock in ticking:
+            if not clock.is_input:
+                self.check(clock.call.name, clock.call.function(
+                    self.component, clock.vrs, clock.n, clock.values), t)
         if ev.terminate.value:
             self.terminate_flag.value = True
             raise self.failure("fmi3DoStep", Status.DISCARD, t)
@@ -310,6 +349,31 @@ class Slave(Instance):
             texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
             self.call("fmi3SetString", time,
                       lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
+        for kind, element in _WIDE.items():   # wider than the Integer bus: through fmpy
+            wide = by_type.get(kind)
+            if wide:
+                refs = [vr for vr, _ in wide if vr >= 0]
+                vrs_w = (ctypes.c_uint * len(refs))(*refs)
+                vals_w = (element * len(wide))(*(int(v) for _, v in wide))  # type: ignore[call-overload]
+                self._set_wide(kind, vrs_w, vals_w, time)
+        blobs = by_type.get("Binary")
+        if blobs:   # scalars (an array's elements would need one size per element: as here)
+            vrs_b = (ctypes.c_uint * len(blobs))(*(vr for vr, _ in blobs))
+            data = [v.encode("utf-8") if isinstance(v, str) else bytes(v)  # type: ignore[call-overload]
+                    for _, v in blobs]   # text (a sweep's override): its UTF-8 bytes
+            buffers = [(ctypes.c_uint8 * max(len(d), 1)).from_buffer_copy(d or b"\0")
+                       for d in data]
+            sizes = (ctypes.c_size_t * len(blobs))(*(len(d) for d in data))
+            pointers = (ctypes.POINTER(ctypes.c_uint8) * len(blobs))(
+                *(ctypes.cast(b, ctypes.POINTER(ctypes.c_uint8)) for b in buffers))
+            self.call("fmi3SetBinary", time, lambda: fmu.fmi3SetBinary(
+                c, vrs_b, len(blobs), sizes, pointers, len(blobs)))
+
+    def _set_wide(self, kind: str, vrs: ctypes.Array[ctypes.c_uint],
+                  values: ctypes.Array[ctypes.c_int64], time: float) -> None:
+        setter = getattr(self.fmu, f"fmi3Set{kind}")
+        self.call(f"fmi3Set{kind}", time, lambda: setter(self.fmu.component, vrs, len(vrs),
+                                                         values, len(values)))
 
     def _whole_arrays(self, values: Sequence[tuple[Variable, object]]
                       ) -> list[tuple[Variable, object]]:
@@ -341,8 +405,31 @@ class Slave(Instance):
         self.call("fmi3ExitInitializationMode", time,
                   lambda: self.fmu.fmi3ExitInitializationMode(self.fmu.component))
         self.state = SlaveState.STEPPING
+        self._check_intervals(time)
         if self.events is not None:
-            self._event_iteration(time, enter=False)
+            self._event_iteration(time, enter=False, tick=0)
+
+    def _check_intervals(self, time: float) -> None:
+        """The intervals of fixed and tunable clocks as the FMU reports them when the
+        initialisation ends (``fmi3GetIntervalDecimal``, in Event Mode) must be the model
+        description's, which the run's ticks follow: FmuFailure otherwise (a changed
+        interval is not followed)."""
+        clocks = [c for c in self.model.clocks if c.interval_variability != "constant"]
+        if not clocks:
+            return
+        vrs = (ctypes.c_uint * len(clocks))(*(c.vr for c in clocks))
+        intervals = (ctypes.c_double * len(clocks))()
+        qualifiers = (ctypes.c_int * len(clocks))()
+        self.call("fmi3GetIntervalDecimal", time, lambda: self.fmu.fmi3GetIntervalDecimal(
+            self.fmu.component, vrs, len(clocks), intervals, qualifiers))
+        for clock, interval, qualifier in zip(clocks, intervals, qualifiers, strict=True):
+            known = qualifier != 0   # fmi3IntervalNotYetKnown
+            if known and abs(interval - clock.interval) > 1e-9 * clock.interval:
+                raise FmuFailure(self.name, "fmi3GetIntervalDecimal", Status.ERROR, time,
+                                 f"the clock {clock.name} has the interval {interval!r} s; "
+                                 f"the run's ticks follow its intervalDecimal "
+                                 f"{clock.interval!r} s (a changed interval is not "
+                                 f"followed)")
 
     def terminate(self, time: float) -> None:
         if self.state in (SlaveState.STEPPING, SlaveState.DISCARDED):

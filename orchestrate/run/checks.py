@@ -24,16 +24,19 @@ from __future__ import annotations
 import difflib
 import math
 import os
-from collections.abc import Sequence
-from typing import NamedTuple
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple, Protocol
 
 from orchestrate.errors import Location, UserError
-from orchestrate.fmi.description import Declared, FmuModel
+from orchestrate.fmi.description import WIDE_RANGES, Declared, FmuModel, Variable
+from orchestrate.run.graph import VarRef
+from orchestrate.scenario.schema import HexValue
 
 Value = bool | int | float | str
+SetValue = Value | bytes          # a Binary value: its bytes
 
-REAL, INTEGER, BOOLEAN, STRING, ENUMERATION = (
-    "Real", "Integer", "Boolean", "String", "Enumeration")
+REAL, INTEGER, BOOLEAN, STRING, ENUMERATION, BINARY = (
+    "Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
 
 def declared_variables(model: FmuModel) -> dict[str, Declared]:
@@ -54,6 +57,8 @@ _PY_TYPES = {REAL: "a number", INTEGER: "an integer", BOOLEAN: "true or false",
 def _type_ok(kind: str, d: Declared, value: Value) -> bool:
     if kind == REAL:
         return isinstance(value, int | float) and not isinstance(value, bool)
+    if kind in WIDE_RANGES:
+        return isinstance(value, int) and not isinstance(value, bool)
     if kind == INTEGER:   # Enumeration too: its value, or an item's name
         return (isinstance(value, int) and not isinstance(value, bool)) or (
             d.type == ENUMERATION and isinstance(value, str))
@@ -68,9 +73,29 @@ def settable_value(kind: str, d: Declared, value: Value, ref: str,
     String; Enumeration variables are Integer): the type, then check_value."""
     if not _type_ok(kind, d, value):
         article = "an" if kind[0] in "AEIOU" else "a"
-        raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not "
-                        f"{_PY_TYPES[kind]}", where, f"write {_PY_TYPES[kind]}")
+        wanted = _PY_TYPES.get(kind, "an integer")
+        raise UserError(f"{ref} is {article} {kind} variable; {value!r} is not {wanted}",
+                        where, f"write {wanted}")
     return check_value(d, value, ref, where)
+
+
+def binary_value(var: Variable, value: object, ref: str, where: Location | None) -> bytes:
+    """The bytes of an FMI 3.0 Binary value: {hex: "00ff"} (two hex digits per byte) or
+    text (its UTF-8 bytes); UserError for anything else, and for {hex: ...} given to a
+    variable of another type."""
+    if var.type != BINARY:
+        raise UserError(f"{ref} is a {var.type} variable; {{hex: ...}} sets Binary variables",
+                        where, "write a value of the variable's type")
+    if isinstance(value, HexValue):
+        try:
+            return bytes.fromhex(value.hex)
+        except ValueError:
+            raise UserError(f"{ref} = {{hex: {value.hex!r}}} is not hex digits, two per byte",
+                            where, "write e.g. {hex: \"00ff\"}") from None
+    if isinstance(value, str):
+        return value.encode("utf-8")
+    raise UserError(f"{ref} is a Binary variable; {value!r} is neither {{hex: ...}} nor text",
+                    where, "write {hex: \"00ff\"} or text")
 
 
 def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> Value:
@@ -108,6 +133,11 @@ def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> 
 # ---- capabilities -----------------------------------------------------------------------------
 
 
+class HasWhere(Protocol):
+    @property
+    def where(self) -> Location: ...
+
+
 class Use(NamedTuple):
     """One instance of a system, as the capability checks see it."""
 
@@ -141,6 +171,7 @@ def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
                             f"of {n})", use.where,
                             f"choose experiment.stop so that the number of steps is a multiple "
                             f"of {n}, or a step_multiple that divides {n_steps}")
+        check_clocks(use, step)
         if use.model.once_per_process:
             by_file.setdefault(use.model.path, []).append(use)
     for same in by_file.values():
@@ -151,6 +182,49 @@ def check_capabilities(uses: Sequence[Use], n_steps: int, step: float) -> None:
                             f"(canBeInstantiatedOnlyOncePerProcess=\"true\")", same[1].where,
                             "use one instance of this FMU per scenario (a sweep runs each such "
                             "run in a worker process of its own)")
+
+
+CLOCK_TOL = 1e-9   # relative: an interval or shift this close to whole steps lies on them
+
+
+def _whole_steps(seconds: float, step: float) -> int | None:
+    n = round(seconds / step)
+    return n if abs(n * step - seconds) <= CLOCK_TOL * max(seconds, step) else None
+
+
+def check_clocks(use: Use, step: float) -> None:
+    """The ticks of every clock must lie on the instance's communication points: interval
+    and shift whole multiples of the step, step_multiple 1 (the master ends no step early
+    to reach a tick; docs/scenario.md, "FMI 3.0")."""
+    fmu = use.model.path.name
+    for clock in use.model.clocks:
+        if use.step_multiple != 1:
+            raise UserError(f"instance {use.name!r}: {fmu} has the clock {clock.name}; an "
+                            f"instance with clocks steps every communication step, not with "
+                            f"step_multiple {use.step_multiple}", use.where,
+                            "remove step_multiple from this instance")
+        period = _whole_steps(clock.interval, step)
+        shift = _whole_steps(clock.shift, step)
+        if not period or shift is None:
+            raise UserError(f"instance {use.name!r}: the clock {clock.name} of {fmu} ticks at "
+                            f"{clock.shift!r} + n * {clock.interval!r} s, which are not all "
+                            f"communication points of experiment.step {step!r} s (the master "
+                            f"does not shorten steps to reach a tick)", use.where,
+                            "choose an experiment.step that divides the clock's interval and "
+                            "shift")
+
+
+def check_clocked_inputs(models: Mapping[str, FmuModel],
+                         inputs_set: Mapping[VarRef, HasWhere]) -> None:
+    """A clocked input (FMI 3.0: one with a clocks attribute) may be set only when its clock
+    ticks; the master sets inputs before every step: refused when connected or stimulated."""
+    for ref, source in inputs_set.items():
+        var = models[ref.instance].variables.get(ref.variable)
+        if var is not None and var.clocks:
+            raise UserError(f"{ref} is an input clocked by {', '.join(var.clocks)}: it may be "
+                            f"set only at its clock's ticks, and orchestrate sets inputs "
+                            f"before every step (clocked inputs are not supported yet)",
+                            source.where, f"leave {ref} unconnected and unstimulated")
 
 
 # ---- result size ------------------------------------------------------------------------------

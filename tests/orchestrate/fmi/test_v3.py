@@ -16,6 +16,7 @@ import pytest
 from orchestrate import UserError, run_scenario, scenario_from_dict
 from orchestrate.control.evaluator import NotLinearizable, interface
 from orchestrate.fmi.description import FmuFileError, read_model
+from orchestrate.fmi.info import describe
 from orchestrate.run.recorder import read_csv
 from tests.data.orchestrate import helpers
 
@@ -165,14 +166,14 @@ def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, 
     assert not ok.data["g.bo"].any()        # bo = !bi with bi = true from the start
 
 
-def test_trim_and_linearize_refuse_fmi3_and_clocks_are_refused(gain3, tmp_path):
+def test_trim_and_linearize_refuse_fmi3_and_clocks_without_event_mode_are_refused(gain3, tmp_path):
     with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
         interface(read_model(gain3, cosimulation=False))
     clocked = _edited(gain3, tmp_path / "Clocked.fmu", "</ModelVariables>",
                       '<Clock name="tick" valueReference="90" causality="input" '
                       'variability="discrete" intervalVariability="constant" '
                       'intervalDecimal="0.1"/></ModelVariables>')
-    with pytest.raises(FmuFileError, match=r"declares clocks \(tick\)"):
+    with pytest.raises(FmuFileError, match=r"declares clocks but no event mode"):
         read_model(clocked)
 
 
@@ -393,3 +394,93 @@ def test_an_event_mode_fmu_with_a_step_multiple_in_a_system(events3, gain3, tmp_
         assert list(rows["g.no"][1:]) == list(3 * rows["g.ni"][:-1])
         assert rows["e.n"][-1] == 4 and list(rows["g.modeout"]) == [2] * len(rows)
         assert list(rows["g.vb[2]"]) == [4.0] * len(rows)      # va start 1 2 3, untouched
+
+
+# ---- clocks ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def clocks3(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("clocks3"), "Clocks3")
+
+
+def _clocked(clocks3: Path, step: float = H, **entry: object) -> dict:
+    return {"fmus": {"c": {"path": str(clocks3), **entry}},
+            "stimuli": {"c.u": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0}},
+            "experiment": {"stop": 0.5, "step": step}}
+
+
+def test_periodic_clocks_are_activated_at_their_ticks_by_hand(clocks3, tmp_path):
+    """cin (input, every 0.05 s from 0) is set active at its ticks, cout (output, every
+    0.1 s from 0.03 s; the FMU ticks it at its nextEventTime) got at its ticks, in both
+    loops; the clocked variables hold between ticks."""
+    model = read_model(clocks3)
+    assert [(c.name, c.causality, c.interval_variability, c.interval, c.shift)
+            for c in model.clocks] == [("cin", "input", "constant", 0.05, 0.0),
+                                       ("cout", "output", "fixed", 0.1, 0.03)]
+    assert "cin" not in model.variables and "cout" not in model.variables
+    assert model.variables["count"].clocks == ("cin",)
+    assert model.variables["sample"].clocks == ("cout",) and model.variables["u"].clocks == ()
+    listing = describe(clocks3)
+    assert "clock cout: output, fixed, ticks at 0.03 + n * 0.1 s" in listing
+    assert "[clocked by cin]" in listing
+    data = read_csv(_both(_clocked(clocks3), tmp_path, "clocks").csv)
+    k = np.rint(data["time"] / H).astype(int)
+    assert list(k) == list(range(51))
+    # by hand: cin ticks at k = 0, 5, 10, ... (the one at k = 0 when the initialisation
+    # ends): count and sets = k // 5 + 1
+    assert list(data["c.count"]) == [kk // 5 + 1 for kk in k]
+    assert list(data["c.sets"]) == [kk // 5 + 1 for kk in k]
+    # cout ticks at k = 3, 13, 23, ...: got once at each; sample = u at the tick as the FMU
+    # got it for the step that ended there (u(t_k-1) = (k - 1) * H, zero-order hold)
+    ticks = [kk for kk in range(51) if kk >= 3 and (kk - 3) % 10 == 0]
+    assert list(data["c.got"]) == [sum(1 for t in ticks if t <= kk) for kk in k]
+    last = [max((t for t in ticks if t <= kk), default=None) for kk in k]
+    expected = [0.0 if t is None else (t - 1) * H for t in last]
+    np.testing.assert_allclose(data["c.sample"], expected, rtol=0, atol=1e-12)
+
+
+def test_clock_ticks_off_the_communication_points_are_refused(clocks3, tmp_path):
+    with pytest.raises(UserError, match=r"clock cout of Clocks3\.fmu ticks at 0\.03 \+ n \* "
+                                        r"0\.1 s, which are not all communication points"):
+        _run(_clocked(clocks3, step=0.025), tmp_path, "off", "python")
+    with pytest.raises(UserError, match=r"not with step_multiple 5"):
+        _run(_clocked(clocks3, step_multiple=5), tmp_path, "multiple", "python")
+
+
+def test_triggered_clocks_are_refused(clocks3, tmp_path):
+    triggered = _edited(clocks3, tmp_path / "Triggered.fmu",
+                        'intervalVariability="constant" intervalDecimal="0.05"',
+                        'intervalVariability="triggered"')
+    with pytest.raises(FmuFileError, match=r'clock cin with intervalVariability "triggered"; '
+                                           r"orchestrate activates time-based periodic"):
+        read_model(triggered)
+    unknown = _edited(clocks3, tmp_path / "NoInterval.fmu", ' intervalDecimal="0.05"', "")
+    with pytest.raises(FmuFileError, match=r"periodic clock cin without a positive "
+                                           r"intervalDecimal"):
+        read_model(unknown)
+
+def test_an_interval_the_fmu_reports_otherwise_stops_the_run(clocks3, tmp_path):
+    """cout is fixed: its interval is got with fmi3GetIntervalDecimal when the
+    initialisation ends; Clocks3 reports 0.1 s, so a model description saying 0.2 s is no
+    schedule the run can follow."""
+    other = _edited(clocks3, tmp_path / "Other.fmu", 'intervalDecimal="0.1"',
+                    'intervalDecimal="0.2"')
+    data = {**_clocked(other), "output": {"dir": str(tmp_path / "o"), "plot": False}}
+    result = run_scenario(scenario_from_dict(data, base_dir=tmp_path))
+    assert not result.ok
+    assert "the clock cout has the interval 0.1 s; the run's ticks follow its " \
+           "intervalDecimal 0.2 s" in str(result.failure)
+
+
+def test_a_clocked_input_that_is_connected_or_stimulated_is_refused(clocks3, tmp_path):
+    clocked = _edited(clocks3, tmp_path / "ClockedInput.fmu",
+                      'name="u" valueReference="5" causality="input"',
+                      'name="u" valueReference="5" causality="input" clocks="1"')
+    assert read_model(clocked).variables["u"].clocks == ("cin",)
+    with pytest.raises(UserError, match=r"c\.u is an input clocked by cin: it may be set "
+                                        r"only at its clock's ticks"):
+        _run(_clocked(clocked), tmp_path, "clocked_input", "python")
+    # unstimulated, it keeps its start value and the run goes ahead
+    plain = {**_clocked(clocked), "stimuli": {}}
+    assert read_csv(_run(plain, tmp_path, "unset", "python").csv)["c.sample"][-1] == 0.0
