@@ -7,13 +7,15 @@ derivative names its state); the inputs are its Real inputs, the outputs its Rea
 * Model Exchange (preferred when the FMU has it): one instance, initialised once with the
   scenario's parameters; each point sets the time, the inputs and the continuous states,
   then gets the derivatives and the outputs.
-* Co-Simulation (only with ``providesDirectionalDerivative``): the states can only be set as
-  start values, so each point is a fresh initialisation (reset, parameters, states and
-  inputs as start values, exit initialisation mode), then a get of the derivative and
-  output variables.
+* Co-Simulation (only with directional derivatives: ``providesDirectionalDerivative`` in FMI
+  2.0, ``providesDirectionalDerivatives`` in 3.0): the states can only be set as start
+  values, so each point is a fresh initialisation (reset, parameters, states and inputs as
+  start values, exit initialisation mode), then a get of the derivative and output
+  variables.
 
-The instance is the version module's ``PointInstance`` (orchestrate.fmi); the names of the
-calls in messages are its C names.
+The instance is the version module's ``PointInstance`` (orchestrate.fmi; FMI 2.0 and 3.0);
+the names of the calls in messages are its C names. The inputs and outputs are the FMU's
+scalar Real (in FMI 3.0: Float64) ones.
 
 The Jacobians: one directional-derivative call per state and per input (seed = unit
 vector, unknowns = derivatives and outputs) when the FMU provides it, else central differences
@@ -30,7 +32,7 @@ from types import TracebackType
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.fmi.description import DIRECTIONAL, FmuModel, Variable
 from orchestrate.fmi.fmu_io import call_name, extract, has_points, open_point, remove_extracted
 from orchestrate.fmi.instance import PointLog
 from orchestrate.fmi.names import REAL
@@ -87,7 +89,8 @@ def interface(model: FmuModel, finite_differences: bool = False) -> Interface:
     name = model.path.name
     if not has_points(model):
         raise NotLinearizable(f"{name} is an FMI {model.fmi_version} FMU; trim and linearize "
-                              "take FMI 2.0 FMUs (yet)", "use an FMI 2.0 export of the model")
+                              "take FMI 2.0 and 3.0 FMUs", "use an FMI 2.0 or 3.0 export of "
+                                                           "the model")
     pairs = [(model.variables[state], model.variables[der]) for state, der in model.states]
     if not pairs:
         raise NotLinearizable(f"{name} has no continuous states (its ModelStructure lists no "
@@ -113,14 +116,18 @@ def interface(model: FmuModel, finite_differences: bool = False) -> Interface:
             f"{name} has no Model Exchange interface and its Co-Simulation interface provides "
             "no directional derivatives: a co-simulation FMU's state derivatives can only be "
             "observed by stepping it, not evaluated at a chosen point",
-            "export the FMU with Model Exchange, or with providesDirectionalDerivative=\"true\"")
-    inputs = tuple(v for v in model.variables.values()
-                   if v.causality == "input" and v.type == REAL)
-    outputs = tuple(v for v in model.variables.values()
-                    if v.causality == "output" and v.type == REAL)
+            "export the FMU with Model Exchange, or with "
+            f"{DIRECTIONAL.get(model.fmi_version, DIRECTIONAL['2.0'])}=\"true\"")
+    inputs = tuple(v for v in model.variables.values() if v.causality == "input" and _real(v))
+    outputs = tuple(v for v in model.variables.values() if v.causality == "output" and _real(v))
     return Interface(kind=kind, analytic=provides and not finite_differences,
                      states=tuple(s for s, _ in pairs), derivatives=tuple(d for _, d in pairs),
                      inputs=inputs, outputs=outputs)
+
+
+def _real(var: Variable) -> bool:
+    """A scalar Real (FMI 3.0: Float64, not an array's element): got and set as one."""
+    return var.type == REAL and var.fmi_type is None and var.array is None
 
 
 SetValues = Sequence[tuple[Variable, object]]
@@ -152,8 +159,10 @@ class Evaluator:
         except Exception:
             remove_extracted(self._folder)
             self._folder = None
+            instantiate = ("InstantiateModelExchange" if iface.kind == MODEL_EXCHANGE
+                           else "InstantiateCoSimulation")
             raise EvaluationError(self._said(
-                f"{call_name(model, 'Instantiate')} failed")) from None
+                f"{call_name(model, instantiate)} failed")) from None
         self._live = True
 
     def __enter__(self) -> Evaluator:

@@ -124,7 +124,7 @@ class Declared:
 @dataclass(frozen=True)
 class Capabilities:
     """The capability flags of the interface the master uses (Co-Simulation, or Model
-    Exchange for trim and linearize)."""
+    Exchange for trim and linearize), of any FMI version."""
 
     interface: str                         # "CoSimulation" or "ModelExchange"
     model_identifier: str
@@ -132,7 +132,7 @@ class Capabilities:
     can_get_and_set_state: bool = False
     once_per_process: bool = False
     needs_execution_tool: bool = False
-    provides_directional_derivative: bool = False
+    provides_directional_derivative: bool = False      # DIRECTIONAL[version] = "true"
     has_event_mode: bool = False                       # FMI 3.0 Co-Simulation
     might_return_early: bool = False                   # FMI 3.0 mightReturnEarlyFromDoStep
 
@@ -292,9 +292,28 @@ def _declared(md: Any) -> dict[str, Declared]:
     return out
 
 
-def _capabilities(kind: Any, interface: str) -> Capabilities | None:
+DIRECTIONAL = {"2.0": "providesDirectionalDerivative", "3.0": "providesDirectionalDerivatives"}
+"""The attribute of an interface element that says it provides directional derivatives."""
+
+
+def _interface_attributes(path: Path) -> dict[str, dict[str, str]]:
+    """The attributes of <ModelExchange> and <CoSimulation> as written (fmpy drops FMI 3.0's
+    providesDirectionalDerivatives, which its 2.0 field name does not match)."""
+    from lxml import etree
+
+    with zipfile.ZipFile(path) as zf:
+        root = etree.fromstring(zf.read("modelDescription.xml"))
+    return {str(e.tag): {str(k): str(v) for k, v in e.attrib.items()} for e in root
+            if e.tag in ("ModelExchange", "CoSimulation")}
+
+
+def _capabilities(kind: Any, interface: str, written: dict[str, str] | None = None
+                  ) -> Capabilities | None:
+    """The flags of an interface; written: its attributes as in the file (FMI 3.0)."""
     if kind is None:
         return None
+    directional = (bool(kind.providesDirectionalDerivative) if written is None
+                   else written.get(DIRECTIONAL["3.0"]) in ("true", "1"))
     return Capabilities(
         interface=interface, model_identifier=str(kind.modelIdentifier),
         can_handle_variable_step=bool(getattr(kind, "canHandleVariableCommunicationStepSize",
@@ -302,7 +321,7 @@ def _capabilities(kind: Any, interface: str) -> Capabilities | None:
         can_get_and_set_state=bool(kind.canGetAndSetFMUstate),
         once_per_process=bool(kind.canBeInstantiatedOnlyOncePerProcess),
         needs_execution_tool=bool(kind.needsExecutionTool),
-        provides_directional_derivative=bool(kind.providesDirectionalDerivative),
+        provides_directional_derivative=directional,
         has_event_mode=bool(getattr(kind, "hasEventMode", False)),
         might_return_early=bool(getattr(kind, "mightReturnEarlyFromDoStep", False)))
 
@@ -485,8 +504,11 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
                           if d.causality == "input" and str(d.type) != "Clock"])
             for output in names([unknown.variable.name]):
                 depends[output] = deps
-    cs = _capabilities(md.coSimulation, "CoSimulation")
-    me = _capabilities(md.modelExchange, "ModelExchange")
+    written = _interface_attributes(path) if md.fmiVersion != "2.0" else None
+    cs = _capabilities(md.coSimulation, "CoSimulation",
+                       None if written is None else written.get("CoSimulation", {}))
+    me = _capabilities(md.modelExchange, "ModelExchange",
+                       None if written is None else written.get("ModelExchange", {}))
     used = cs or me
     assert used is not None
     return FmuModel(path=path, description=md, variables=variables, depends=depends,

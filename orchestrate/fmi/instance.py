@@ -3,7 +3,7 @@ instance offers (set values by type, step, save and restore the FMU state, termi
 status and log), and what it hands to the step loop (``RawCalls``: the C functions with
 their C names; ``Version``: the C types of those functions for the compiled loop).
 
-Nothing here knows an FMI version; orchestrate.fmi.v2 implements ``Instance`` (and
+Nothing here knows an FMI version; orchestrate.fmi.v2 and v3 implement ``Instance`` (and
 ``PointInstance``, an instance held at operating points for trim and linearize) on fmpy.
 """
 

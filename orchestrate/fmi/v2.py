@@ -81,9 +81,12 @@ def required_functions(cosimulation: bool) -> list[str]:
     return sorted(name for name in dir(cls) if name.startswith("fmi2"))
 
 
+_NAMES = {"InstantiateModelExchange": "Instantiate", "InstantiateCoSimulation": "Instantiate"}
+
+
 def call_name(function: str) -> str:
     """The C name of a call named version-free: "DoStep" -> "fmi2DoStep"."""
-    return "fmi2" + function
+    return "fmi2" + _NAMES.get(function, function)
 
 
 # ---- FMU log messages ---------------------------------------------------------------------------

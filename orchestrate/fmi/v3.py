@@ -30,6 +30,7 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   after the step that ends at a tick (and at the end of the initialisation),
   ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
   the output clocks after them; both step loops emit the same (algorithms._events).
+* ``Point`` (trim, linearize): Model Exchange, or Co-Simulation with directional derivatives.
 """
 
 from __future__ import annotations
@@ -42,7 +43,12 @@ from pathlib import Path
 
 import fmpy
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
+from fmpy.fmi3 import (
+    FMU3Model,
+    FMU3Slave,
+    fmi3IntermediateUpdateCallback,
+    fmi3LogMessageCallback,
+)
 
 from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.fmi.instance import (
@@ -51,6 +57,8 @@ from orchestrate.fmi.instance import (
     ClockTick,
     EventCalls,
     Instance,
+    PointInstance,
+    PointLog,
     RawCall,
     RawCalls,
     Version,
@@ -113,7 +121,12 @@ VERSION = Version(
 
 _NAMES = {"GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState",
           "FreeFMUstate": "FreeFMUState", "GetReal": "GetFloat64", "SetReal": "SetFloat64",
-          "GetInteger": "GetInt32", "SetInteger": "SetInt32"}
+          "GetInteger": "GetInt32", "SetInteger": "SetInt32",
+          # the calls of an instance at points (trim, linearize): FMI 3.0 takes the
+          # experiment at fmi3EnterInitializationMode
+          "SetupExperiment": "EnterInitializationMode",
+          "NewDiscreteStates": "UpdateDiscreteStates",
+          "GetDerivatives": "GetContinuousStateDerivatives"}
 
 
 API = "FMI 3.0"
@@ -121,11 +134,11 @@ PLATFORM_FOLDER = fmpy.platform_tuple      # binaries/x86_64-linux, x86_64-windo
 
 
 def required_functions(cosimulation: bool) -> list[str]:
-    """The FMI 3.0 functions fmpy looks up when it loads a Co-Simulation FMU (fmi/binary.py
-    checks that the library exports them; orchestrate loads 3.0 FMUs for Co-Simulation
-    only)."""
-    del cosimulation
-    return sorted(name for name in dir(FMU3Slave) if name.startswith("fmi3"))
+    """The FMI 3.0 functions fmpy binds for an FMU of the kind (fmi/binary.py checks that
+    the library exports them; an FMI 3.0 library exports every function of the standard,
+    whatever interfaces it declares)."""
+    cls = FMU3Slave if cosimulation else FMU3Model
+    return sorted(name for name in dir(cls) if name.startswith("fmi3"))
 
 
 def call_name(function: str) -> str:
@@ -152,9 +165,15 @@ def _pointers(*values: ctypes.c_bool | ctypes.c_double) -> tuple[ctypes.c_void_p
     return tuple(ctypes.c_void_p(ctypes.addressof(v)) for v in values)
 
 
-def _load(model: FmuModel, unzip_dir: Path, name: str) -> FMU3Slave:
+def _load(model: FmuModel, unzip_dir: Path, name: str,
+          model_exchange: bool = False) -> FMU3Slave | FMU3Model:
     """The fmpy object of an instance; loads the FMU's binary (the one place a library is
     loaded for FMI 3.0)."""
+    if model_exchange:
+        assert model.model_exchange is not None
+        return FMU3Model(guid=model.guid, unzipDirectory=str(unzip_dir),
+                         modelIdentifier=model.model_exchange.model_identifier,
+                         instanceName=name)
     identifier = (model.model_identifier if model.co_simulation is None
                   else model.co_simulation.model_identifier)
     return FMU3Slave(guid=model.guid, unzipDirectory=str(unzip_dir),
@@ -460,3 +479,119 @@ class Slave(Instance):
         finally:
             self.state = SlaveState.FREED
             LOG_TARGETS.pop(self.env, None)
+
+
+# ---- an instance at operating points (trim, linearize) ------------------------------------------
+
+_SETTERS = {REAL: "Float64", INTEGER: "Int32", "Enumeration": "Int64"}   # else the type's name
+
+
+class Point(PointInstance):
+    """An FMI 3.0 instance at operating points, as orchestrate.fmi.v2.Point: FMU3Model
+    (Model Exchange: after fmi3ExitInitializationMode in Event Mode, the discrete states
+    updated, then Continuous-Time Mode) or FMU3Slave (Co-Simulation without event mode,
+    re-initialised at every point; used with providesDirectionalDerivatives)."""
+
+    def __init__(self, model: FmuModel, unzip_dir: Path, name: str, model_exchange: bool,
+                 log: PointLog):
+        self.model_exchange = model_exchange
+        self.log = log
+        self.model = model
+
+        def message(_env: object, status: int, category: bytes | None,
+                    text: bytes | None) -> None:
+            try:
+                log.message(status, (category or b"").decode("utf-8", "replace"),
+                            (text or b"").decode("utf-8", "replace"))
+            except Exception:  # pragma: no cover - never let an exception cross into C
+                logging.getLogger("orchestrate").exception("while forwarding an FMU log "
+                                                           "message")
+
+        self._logger = fmi3LogMessageCallback(message)
+        self._intermediate = fmi3IntermediateUpdateCallback()
+        self.fmu = _load(model, unzip_dir, name, model_exchange)
+        resources = (str(unzip_dir / "resources") + "/").encode("utf-8")
+        token = model.guid.encode("utf-8")
+        if isinstance(self.fmu, FMU3Model):
+            component = self.fmu.fmi3InstantiateModelExchange(
+                name.encode("utf-8"), token, resources, False, True, None, self._logger)
+        else:
+            component = self.fmu.fmi3InstantiateCoSimulation(
+                name.encode("utf-8"), token, resources, False, True, False, False,
+                (ctypes.c_uint * 0)(), 0, None, self._logger, self._intermediate)
+        if not component:
+            self.fmu.freeLibrary()
+            raise RuntimeError("the instantiation returned NULL")
+        self.fmu.component = component
+        self._start = 0.0
+
+    def call_name(self, function: str) -> str:
+        return call_name(function)
+
+    def reset(self) -> None:
+        self.fmu.reset()
+
+    def setup(self, start: float) -> None:
+        """FMI 3.0 takes the start time (no tolerance, no stop time, as v2.Point's
+        fmi2SetupExperiment) at fmi3EnterInitializationMode."""
+        self._start = start
+
+    def set_value(self, var: Variable, value: object) -> None:
+        kind = var.fmi_type or var.type
+        setter = getattr(self.fmu, "set" + _SETTERS.get(kind, kind))
+        if kind == "Binary":
+            value = value.encode("utf-8") if isinstance(value, str) else bytes(value)  # type: ignore[call-overload]
+        if var.array is None:
+            setter([var.vr], [value])
+            return
+        n = len(self.model.arrays[var.array])   # an element: the array set as a whole
+        values = getattr(self.fmu, "get" + _SETTERS.get(kind, kind))([var.vr], n)
+        values[var.element] = value
+        setter([var.vr], values)
+
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
+        self.fmu.setFloat64(list(vrs), list(values))
+
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
+        return list(self.fmu.getFloat64(list(vrs)))
+
+    def enter_initialization(self) -> None:
+        self.fmu.enterInitializationMode(tolerance=None, startTime=self._start)
+
+    def exit_initialization(self) -> None:
+        self.fmu.exitInitializationMode()
+
+    def new_discrete_states(self) -> bool:
+        """fmi3UpdateDiscreteStates (in Event Mode): is another update needed?"""
+        needed, *_rest = self.fmu.updateDiscreteStates()
+        return bool(needed)
+
+    def enter_continuous_time_mode(self) -> None:
+        assert isinstance(self.fmu, FMU3Model)
+        self.fmu.enterContinuousTimeMode()
+
+    def set_time(self, time: float) -> None:
+        assert isinstance(self.fmu, FMU3Model)
+        self.fmu.setTime(time)
+
+    def set_states(self, x: Sequence[float]) -> None:
+        assert isinstance(self.fmu, FMU3Model)
+        states = (ctypes.c_double * len(x))(*[float(v) for v in x])
+        self.fmu.setContinuousStates(states, len(x))
+
+    def derivatives(self, n: int) -> list[float]:
+        assert isinstance(self.fmu, FMU3Model)
+        buffer = (ctypes.c_double * n)()
+        self.fmu.getContinuousStateDerivatives(buffer, n)
+        return list(buffer[:])
+
+    def directional_derivative(self, unknowns: Sequence[int], known: int) -> list[float]:
+        """fmi3GetDirectionalDerivative(unknowns, knowns = [known], seed = [1]) into
+        nSensitivity = len(unknowns) values."""
+        return list(self.fmu.getDirectionalDerivative(list(unknowns), [known], [1.0]))
+
+    def free(self) -> None:
+        try:
+            self.fmu.freeInstance()   # also unloads the library
+        except Exception:  # pragma: no cover - freeing never reports to the caller
+            self.fmu.freeLibrary()

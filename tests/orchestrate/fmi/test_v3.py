@@ -166,8 +166,11 @@ def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, 
     assert not ok.data["g.bo"].any()        # bo = !bi with bi = true from the start
 
 
-def test_trim_and_linearize_refuse_fmi3_and_clocks_without_event_mode_are_refused(gain3, tmp_path):
-    with pytest.raises(NotLinearizable, match=r"FMI 3\.0"):
+def test_trim_and_linearize_refuse_fmi3_without_states_and_clocks_without_event_mode_are_refused(
+        gain3, tmp_path):
+    """trim and linearize take FMI 3.0 FMUs (tests/orchestrate/control/test_control_fmi3.py)
+    that have continuous states: Gain3 has none."""
+    with pytest.raises(NotLinearizable, match=r"Gain3\.fmu has no continuous states"):
         interface(read_model(gain3, cosimulation=False))
     clocked = _edited(gain3, tmp_path / "Clocked.fmu", "</ModelVariables>",
                       '<Clock name="tick" valueReference="90" causality="input" '
