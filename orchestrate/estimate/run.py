@@ -19,6 +19,7 @@ from orchestrate.estimate.problem import Problem, build_problem
 from orchestrate.estimate.sensitivities import Bank
 from orchestrate.estimate.spec import load_estimation
 from orchestrate.estimate.statistics import analyse
+from orchestrate.fmi.fmu_io import has_native_points
 
 
 def default_out(file: Path) -> Path:
@@ -31,6 +32,12 @@ def estimate_problem(problem: Problem, client: Any | None = None) -> FitResult:
     tgt = problem.target
     if tgt.iface.kind != MODEL_EXCHANGE:
         return _estimate_cosim(problem, client)
+    model = tgt.definition.model
+    if not has_native_points(model):
+        raise UserError(f"{problem.spec.instance}: {model.path.name} is an FMI "
+                        f"{model.fmi_version} FMU; estimation by sensitivities integrates "
+                        "FMI 2.0 Model Exchange FMUs only (yet)", tgt.where,
+                        "use an FMI 2.0 export of the model")
     time0 = min(float(e.times[0]) for e in problem.experiments)
     try:
         bank = Bank(tgt.definition.model, tgt.iface, tgt.values, problem.parameters, time0,

@@ -68,6 +68,13 @@ def has_points(model: FmuModel) -> bool:
     return hasattr(version_module(model), "Point")
 
 
+def has_native_points(model: FmuModel) -> bool:
+    """Do the model's instances at points offer compiled access (``PointInstance.native``,
+    which orchestrate.estimate's sensitivities need)?"""
+    point = getattr(version_module(model), "Point", None)
+    return point is not None and point.native is not PointInstance.native
+
+
 def open_point(model: FmuModel, unzip_dir: Path, name: str, model_exchange: bool,
                log: PointLog) -> PointInstance:
     """An instance for evaluations at points (Model Exchange or Co-Simulation); raises

@@ -171,3 +171,23 @@ def test_fmi3_co_simulation_only_without_directional_derivatives_is_refused(fmus
     data = scenario_from_dict(yaml.safe_load((tmp_path / "v.yaml").read_text("utf-8")))
     with pytest.raises(Exception, match="provides no directional derivatives"):
         target(data, "heli")
+
+
+def test_estimate_refuses_an_fmi3_model_exchange_fmu_by_name(fmus3, tmp_path):
+    """Accepted by trim and linearize, an FMI 3.0 FMU is still refused by estimate, whose
+    sensitivities need compiled access to the instance (FMI 2.0 only), with exit 2 and the
+    scenario's place; before this it was refused through trim's check."""
+    scenario = _scenario(tmp_path, fmus3["Helicopter"], False, "fmi3")
+    spec = yaml.safe_load((ROOT / "scenarios" / "estimation" / "swing.yaml")
+                          .read_text(encoding="utf-8"))
+    spec["scenario"] = str(scenario)
+    for experiment in spec["experiments"]:
+        experiment["data"] = str(ROOT / "scenarios" / "estimation" / experiment["data"])
+    path = tmp_path / "swing3.yaml"
+    path.write_text(yaml.safe_dump(spec, sort_keys=False), encoding="utf-8")
+    proc = _cli("estimate", path, "--out", tmp_path / "out")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert re.search(r"fmi3\.yaml:\d+:\d+: heli: Helicopter\.fmu is an FMI 3\.0 FMU; "
+                     r"estimation by sensitivities integrates FMI 2\.0 Model Exchange FMUs "
+                     r"only \(yet\)", proc.stderr), proc.stderr
+    assert "Traceback" not in proc.stderr
