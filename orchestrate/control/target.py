@@ -122,7 +122,15 @@ def target(scenario: Scenario | str | Path, instance: str | None,
     instance), checked; UserError when it does not exist or its FMU cannot be evaluated at a
     point."""
     loaded = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    system = build_system(loaded, cosimulation=False)
+    return target_in_system(build_system(loaded, cosimulation=False), instance,
+                            finite_differences)
+
+
+def target_in_system(system: System, instance: str | None,
+                     finite_differences: bool = False) -> Target:
+    """The instance `instance` of a built system (its values as the system has them: a
+    sweep's run sets its draw's values first, System.with_values); UserError as target()."""
+    loaded = system.scenario
     names = list(system.instances)
     if instance is None:
         if len(names) != 1:

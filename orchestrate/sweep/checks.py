@@ -32,6 +32,7 @@ from orchestrate.sweep.spec import (
     expand,
     parameter_stream,
 )
+from orchestrate.sweep.start import StartFrom, check_start
 
 RESERVED_COLUMNS = ("run", "status", "error")
 
@@ -47,6 +48,7 @@ class Sweep:
     parameters: list[str]
     runs: list[Run]
     record: list[str] = field(default_factory=list)
+    start: StartFrom | None = None               # start_from (orchestrate.sweep.start)
 
     @property
     def name(self) -> str:
@@ -196,6 +198,7 @@ def sweep_from_data(data: object, src: Source) -> Sweep:
     _check_distributions(sweep)
     _check_parameters(sweep)
     record = _check_metrics(sweep)
+    sweep.start = check_start(spec, system, src)
     # record only what the metrics and trajectories need (the checks above made sure that
     # every name exists, so the system's recording is replaced without building it again)
     sweep.runs = [Run(r.index, {k: _typed(system, k, v) for k, v in r.values.items()})

@@ -53,6 +53,7 @@ from orchestrate.sweep.spec import (
     StdMetric,
     StepMetric,
 )
+from orchestrate.sweep.start import StartFrom, start_overrides
 
 LOG = logging.getLogger("orchestrate.sweep")
 
@@ -92,6 +93,7 @@ class Job:
     metrics: tuple[Metric, ...]
     trajectories: tuple[str, ...]
     loop: str = "c"                           # the runs' step loop: "c" or "python"
+    start: StartFrom | None = None            # where every run starts (start_from)
 
 
 def make_job(sweep: Sweep, loop: str = "c") -> Job:
@@ -114,8 +116,10 @@ def make_job(sweep: Sweep, loop: str = "c") -> Job:
         hasher.update(metric.model_dump_json().encode())
     hasher.update(repr(sweep.spec.trajectories).encode())
     hasher.update(loop.encode())
+    if sweep.start is not None:
+        hasher.update(sweep.start.key().encode())
     return Job(hasher.hexdigest(), sweep.system, fmus, files, tuple(sweep.spec.metrics),
-               tuple(sweep.spec.trajectories), loop)
+               tuple(sweep.spec.trajectories), loop, sweep.start)
 
 
 # ---- metrics ---------------------------------------------------------------------------------
@@ -235,6 +239,15 @@ class _Worker:
             self.live = None
 
     def run(self, job: Job, run: Run) -> RunRecord:
+        if job.start is not None and job.start.kind == "trim":
+            # the trim's FMU instance replaces the logger of fmpy's native log proxy (one per
+            # process) and takes it with it when freed: the live instances come after it
+            self.close()
+        try:
+            overrides = start_overrides(job.start, self.system, run.values)
+        except UserError as exc:
+            return RunRecord(run.index, "error", exc.message,
+                             {m.name: math.nan for m in job.metrics})
         for attempt in (1, 2):
             try:
                 live = self.instances()
@@ -242,7 +255,7 @@ class _Worker:
                 return RunRecord(run.index, "error", str(exc),
                                  {m.name: math.nan for m in job.metrics})
             try:
-                data = simulate(self.system, live, overrides=run.values, loop=job.loop)
+                data = simulate(self.system, live, overrides=overrides, loop=job.loop)
             except FmuFailure as exc:
                 # fmi2Reset failed (e.g. after Fatal): new instances, then the run once more
                 self.close()

@@ -189,6 +189,25 @@ class SweepOutput(Strict):
     plot: bool = Field(True, description="write the summary PNG (true/false)")
 
 
+class TrimStart(Strict):
+    instance: str = Field(description="the instance trimmed per run, e.g. heli")
+    fix: dict[str, float] = Field(default_factory=dict,
+                                  description="state or input -> value held by the trim "
+                                              "(orchestrate trim's --fix)")
+    free: Annotated[list[str], Field(min_length=1)] = Field(
+        description="the states or inputs solved for (orchestrate trim's --free)")
+    bound: dict[str, Pair] = Field(default_factory=dict,
+                                   description="free unknown -> [low, high] allowed "
+                                               "(orchestrate trim's --bound)")
+    tolerance: float = Field(1e-9, gt=0, description="largest |dx/dt| accepted (default "
+                                                     "1e-9)")
+
+
+class RestStart(Strict):
+    instance: str = Field(description="the instance that starts at rest on its lower stop, "
+                                      "e.g. heli")
+
+
 class SweepFile(Strict):
     description: str | None = Field(None, description="free text")
     base: str = Field(description="the base scenario file, relative to the sweep file")
@@ -198,6 +217,15 @@ class SweepFile(Strict):
         None, description="mapping instance.variable -> list of values; every combination "
                           "is run")
     samples: Samples | None = Field(None, description="{count, seed, parameters}")
+    start_from: Literal["trim", "rest"] | None = Field(
+        None, description="where every run starts: trim (each run at its own trim point, "
+                          "the trim: key) or rest (on the lower end stop with the rotors "
+                          "still, the rest: key); default the base scenario's start values")
+    trim: TrimStart | None = Field(None, description="{instance, fix, free, bound, "
+                                                     "tolerance}: the trim of every run "
+                                                     "(with start_from: trim)")
+    rest: RestStart | None = Field(None, description="{instance}: the instance at rest "
+                                                     "(with start_from: rest)")
     metrics: list[Metric] = Field(default_factory=list,
                                   description="list of {name, kind, signal, ...}")
     trajectories: list[str] = Field(default_factory=list,
@@ -239,6 +267,10 @@ def _model_at(loc: Sequence[str | int], raw: Any) -> Any:
                     "integers": Integers, "choice": Choice}.get(tag or "")
     if loc[0] == "output" and len(loc) == 1:
         return SweepOutput
+    if loc[0] == "trim" and len(loc) == 1:
+        return TrimStart
+    if loc[0] == "rest" and len(loc) == 1:
+        return RestStart
     if loc[0] == "metrics" and len(loc) == 2 and isinstance(loc[1], int):
         try:
             kind = raw["metrics"][loc[1]].get("kind")
