@@ -1,0 +1,105 @@
+"""helirig.identify: the unknown rig and its closed loop (the reference model with end stops
+in a loop with Controller.fmu and SensorNoise.fmu), the LQG designed on given parameters.
+Expectations: orchestrate's co-simulation of the FMUs (the loop's semantics), the
+reference model's steady state (22), the robustness campaign's draws."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from helirig.design import lqg
+from helirig.design.scenario import phi_reference, theta_reference
+from helirig.identify.loop import closed_loop
+from helirig.identify.rig import WORKED, campaign_rigs
+from helirig.reference import model as rm
+from orchestrate import run_scenario, scenario_from_dict
+from orchestrate.sweep import load_sweep
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_loop_on_the_reference_model_is_orchestrates_loop_on_the_fmus(
+        fmus: dict[str, Path], tmp_path: Path) -> None:
+    """Take-off from rest on the stop, the θ square wave's first step: the loop around the
+    reference model equals orchestrate's co-simulation of Helicopter.fmu (end stops on,
+    the same parameters), SensorNoise.fmu and Controller.fmu, up to the plants' integration
+    error (states 1e-10, FMU against reference, docs/model.md)."""
+    doc = yaml.safe_load((ROOT / "scenarios" / "closed_loop.yaml").read_text())
+    for name, entry in doc["fmus"].items():
+        entry["path"] = str(fmus[{"heli": "Helicopter", "sensor": "SensorNoise",
+                                  "ctrl": "Controller"}[name]])
+    p = WORKED.plant
+    doc["fmus"]["heli"]["parameters"] = {
+        **{n: getattr(p, n) for n in ("l_w", "C1", "C2", "T1", "T2")},
+        "corrected": True, "end_stops": True}
+    doc["fmus"]["heli"]["start"] = {"phi": 0.0, "dphi": 0.0, "theta": -0.98, "dtheta": 0.0,
+                                    "omega1": 0.0, "omega2": 0.0}
+    doc["fmus"]["sensor"]["parameters"]["seed"] = WORKED.seed
+    doc["fmus"]["ctrl"]["parameters"]["rotors_at_rest"] = True
+    doc["experiment"]["stop"] = 17.0
+    doc["output"] = {"interval": 0.01, "dir": str(tmp_path), "plot": False}
+    result = run_scenario(scenario_from_dict(doc, name="loop"), plot=False)
+    assert result.ok
+    data = result.data
+    log = closed_loop(WORKED, theta_reference, phi_reference, 17.0, {"rotors_at_rest": True},
+                      build=fmus["Helicopter"].parent)
+    assert log.on_stop[50] == -1 and log.x[-1, 2] < -0.4      # rested, took off, stepped
+    for j, name in enumerate(("phi", "dphi", "theta", "dtheta")):
+        assert np.max(np.abs(data[f"heli.{name}"] - log.x[:, j])) < 1e-6, name
+    assert np.max(np.abs(data["ctrl.u1"] - log.u[:, 0])) < 1e-6
+    assert np.max(np.abs(data["sensor.phi_meas"] - log.meas[:, 1])) < 1e-6
+
+
+def test_campaign_rigs_are_the_robustness_campaigns_draws() -> None:
+    rigs = campaign_rigs(count=5)
+    sweep = load_sweep(ROOT / "scenarios" / "sweep_campaign_pid.yaml")
+    by_run = {r.index: r.values for r in sweep.runs}
+    for i in (0, 3):
+        for corrected, offset in ((False, 0), (True, 100)):
+            rig = rigs[5 * corrected + i]
+            values = by_run[offset + i]
+            assert rig.plant.corrected is corrected
+            assert rig.seed == values["sensor.seed"]
+            for name in ("l_w", "C1", "C2", "T1", "T2"):
+                assert getattr(rig.plant, name) == values[f"heli.{name}"]
+
+
+def test_lqg_designed_on_given_parameters_holds_their_hover(
+        helicopter_fmu: Path, tmp_path: Path) -> None:
+    """--parameters: the linear model is taken at the steady state of the plant with those
+    parameters (the reference model's hover (22)), and the parameter set carries them as the
+    controller's model."""
+    chosen = {"l_w": 0.105, "C1": 2.2e-5, "C2": 1.817e-6, "T1": 1.21, "T2": 0.3036,
+              "corrected": True}
+    path = tmp_path / "parameters.yaml"
+    path.write_text(yaml.safe_dump({"parameters": chosen}))
+    model = lqg.read_parameters(path)
+    m = lqg.hover_model(helicopter_fmu, parameters=model)
+    w1, w2, u1, u2 = rm.hover(rm.Params().replace(**chosen), 0.0)
+    assert m.u0 == pytest.approx([u1, u2], rel=1e-8)
+    assert m.x0[4:] == pytest.approx([w1, w2], rel=1e-8)
+    text = lqg.parameter_yaml(lqg.design_at(m), "test", model)
+    written = yaml.safe_load(text)["parameters"]
+    assert {k: written[k] for k in chosen} == chosen and written["mode"] == 1
+
+
+@pytest.mark.parametrize("content", ["parameters: [1, 2]\n", "l_w: 0.1\n", ": :\n"])
+def test_a_parameter_file_that_is_none_is_refused_naming_it(tmp_path: Path,
+                                                            content: str) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=f"--parameters {path}"):
+        lqg.read_parameters(path)
+
+
+def test_worked_rig_is_the_issues_rig() -> None:
+    p, n = WORKED.plant, rm.Params()
+    assert p.corrected and p.l_w == 0.105
+    assert [getattr(p, k) / getattr(n, k) for k in ("C1", "C2", "T1", "T2")] == \
+        pytest.approx([0.88, 1.15, 1.10, 0.92])
+    assert not math.isclose(p.C1, n.C1)
