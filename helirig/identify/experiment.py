@@ -1,0 +1,105 @@
+"""The experiment logged on an unknown rig and the estimation files for it.
+
+The experiment: the closed loop with the PID (Controller.fmu, mode 0, its printed model,
+rotors_at_rest for the take-off), from rest on the lower stop, the θ square wave 0 / −0.5 rad
+(15 s half-period) and the φ step of 0.5 rad at 5 s, 60 s: what the rig's operator runs
+anyway (scenarios/closed_loop.yaml with the take-off). Logged as the rig logs it: the
+voltages the controller sent and the measured angles, every 10 ms (the data format of
+orchestrate estimate, docs/estimation.md).
+
+The estimation: Helicopter.fmu alone driven by the logged voltages, its outputs theta and phi
+fitted. The arm is open-loop unstable near hover (+3.35 1/s), so one simulation of the whole
+minute from one initial state cannot follow the data; the record is cut into windows after
+the take-off, each an experiment of its own with its initial state free (multiple shooting
+without continuity: every window's start is estimated). The reading of the model, a Boolean,
+cannot be fitted: both readings are fitted and the lower cost is kept."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from helirig.design.scenario import phi_reference, theta_reference
+from helirig.identify.loop import BUILD, Log, closed_loop
+from helirig.identify.rig import NOMINAL, UNCERTAIN, Rig
+
+T_END = 60.0
+PID = {"rotors_at_rest": True}
+SIGMA = {"heli.theta": 8.0e-4, "heli.phi": 2.2e-3}      # SensorNoise's defaults
+STATES = ("phi", "dphi", "theta", "dtheta", "omega1", "omega2")
+#: windows of the record fitted: after the take-off (about 1.5 s), 5 s each
+WINDOWS = tuple((t0, t0 + 5.0) for t0 in np.arange(3.0, T_END - 4.0, 5.0))
+#: the free parameters' bounds: the campaign's ranges, widened by half
+BOUNDS = {"l_w": (0.05, 0.14), "C1": (1.5e-5, 3.5e-5), "C2": (0.9e-6, 2.3e-6),
+          "T1": (0.6, 1.6), "T2": (0.18, 0.5)}
+
+
+def log_experiment(rig: Rig, build: Path = BUILD, t_end: float = T_END) -> Log:
+    return closed_loop(rig, theta_reference, phi_reference, t_end, PID, build=build)
+
+
+def write_data(log: Log, path: Path) -> Path:
+    """The log as a data file of orchestrate estimate: time, u1, u2, theta, phi (measured),
+    and the references, each value the shortest repr that reads back to the same double."""
+    columns = log.columns()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = list(columns)
+    lines = [",".join(names)]
+    lines += [",".join(repr(float(columns[n][i])) for n in names)
+              for i in range(columns["time"].size)]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def rotor_guess(t: np.ndarray, u: np.ndarray, k: float, tau: float) -> np.ndarray:
+    """The rotor speed the motor model (16) with nominal k, T makes of the logged voltages:
+    a start for the fit (the speeds are not measured)."""
+    w = np.zeros_like(u)
+    for i in range(1, u.size):
+        a = np.exp(-(t[i] - t[i - 1]) / tau)
+        w[i] = a * w[i - 1] + (1.0 - a) * u[i - 1] / k
+    return w
+
+
+def estimation_file(data: Path, scenario: Path, log: Log, folder: Path,
+                    windows: Sequence[tuple[float, float]] = WINDOWS) -> dict[str, Any]:
+    """The estimation file (as a mapping, paths relative to folder) for the logged data:
+    l_w, C1, C2, T1, T2 free, one experiment per window with all six initial states free,
+    started from the data (angles measured, rates 0, rotor speeds by rotor_guess)."""
+    w1 = rotor_guess(log.t, log.u[:, 0], NOMINAL.k1, NOMINAL.T1)
+    w2 = rotor_guess(log.t, log.u[:, 1], NOMINAL.k2, NOMINAL.T2)
+    experiments = []
+    for i, (t0, t1) in enumerate(windows):
+        k = round(t0 / (log.t[1] - log.t[0]))
+        start = {"phi": float(log.meas[k, 1]), "dphi": 0.0, "theta": float(log.meas[k, 0]),
+                 "dtheta": 0.0, "omega1": float(w1[k]), "omega2": float(w2[k])}
+        experiments.append({
+            "name": f"w{i:02d}", "data": _relative(data, folder),
+            "inputs": {"heli.u1": "u1", "heli.u2": "u2"},
+            "outputs": {"heli.theta": "theta", "heli.phi": "phi"}, "sigma": dict(SIGMA),
+            "start": start, "free_start": list(STATES), "window": [float(t0), float(t1)]})
+    return {
+        "description": "the unknown rig's parameters from its logged closed-loop experiment",
+        "scenario": _relative(scenario, folder), "instance": "heli",
+        "parameters": {n: {"start": float(getattr(NOMINAL, n)), "min": BOUNDS[n][0],
+                           "max": BOUNDS[n][1]} for n in UNCERTAIN},
+        "experiments": experiments}
+
+
+def plant_scenario(reading: bool, build: Path = BUILD) -> dict[str, Any]:
+    """Helicopter.fmu alone in the given reading (end stops off: the windows stay clear of
+    the stops), the model being fitted."""
+    return {"description": f"Helicopter.fmu, {'corrected' if reading else 'printed'} reading",
+            "fmus": {"heli": {"path": str((build / "Helicopter.fmu").resolve()),
+                              "parameters": {"corrected": reading}}},
+            "experiment": {"start": 0.0, "stop": T_END, "step": 0.01}}
+
+
+def _relative(path: Path, folder: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(folder.resolve()))
+    except ValueError:
+        return str(path.resolve())
