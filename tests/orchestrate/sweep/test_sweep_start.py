@@ -144,3 +144,13 @@ def test_mistakes_in_the_start_are_user_errors_with_the_place(
         load_sweep(path)
     assert message in info.value.message
     assert str(info.value.where).startswith(str(path) + place)
+
+
+def test_the_takeoff_campaign_draws_the_robustness_campaigns_rigs() -> None:
+    root = Path(__file__).resolve().parents[3]
+    takeoff = load_sweep(root / "scenarios" / "sweep_takeoff_lqg.yaml")
+    robustness = load_sweep(root / "scenarios" / "sweep_campaign_lqg.yaml")
+    assert takeoff.start is not None and takeoff.start.kind == "rest"
+    assert len(takeoff.runs) == len(robustness.runs) == 200
+    for a, b in zip(takeoff.runs, robustness.runs, strict=True):
+        assert {k: v for k, v in a.values.items() if not k.startswith("ctrl.")} == b.values
