@@ -1,0 +1,92 @@
+"""``python -m helirig.identify [worked] [--out DIR]``: the whole path on the worked example's
+unknown rig; ``python -m helirig.identify campaign [--count N] [--workers N]``: the campaign
+(docs/identification.md). FMUs from build/ (python build_fmu.py)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from helirig.design.closed_loop_figures import TARGETS
+from helirig.identify.loop import BUILD
+
+
+def _worked(out: Path, build: Path) -> int:
+    from helirig.identify.rig import WORKED
+    from helirig.identify.worked import (
+        LQG_PRINTED,
+        LQG_TAKEOFF,
+        PID_PRINTED,
+        compare,
+        identify,
+        redesign,
+    )
+
+    t0 = time.time()
+    found = identify(WORKED, out, build)
+    print(f"unknown rig {WORKED.name}: identified in {time.time() - t0:.0f} s; reading kept: "
+          f"{'corrected' if found.reading else 'printed'}")
+    print("| reading | status | cost |")
+    print("|---|---|---|")
+    for reading, res in found.results.items():
+        print(f"| {'corrected' if reading else 'printed'} | {res.get('status')} | "
+              f"{res.get('cost', float('nan')):.6g} |")
+    truth = WORKED.truth()
+    print("\n| parameter | truth | estimate | ± std | 95 % interval | flags |")
+    print("|---|---|---|---|---|---|")
+    for name, e in found.results[found.reading]["parameters"].items():
+        lo, hi = e["ci95"]
+        flags = "truth inside" if lo <= truth[name] <= hi else "TRUTH OUTSIDE"
+        if e.get("at_bound"):
+            flags += f", at the {e['at_bound']} bound"
+        print(f"| {name} | {truth[name]:.6g} | {e['value']:.6g} | {e['std']:.3g} | "
+              f"[{lo:.6g}, {hi:.6g}] | {flags} |")
+    design = redesign(found.parameters_file, out / "lqg_identified.yaml", build / "Helicopter.fmu")
+    print(f"wrote {found.parameters_file} and {out / 'lqg_identified.yaml'}")
+    figs = compare(WORKED, {"PID (printed model)": PID_PRINTED,
+                            "LQG (printed model)": LQG_PRINTED,
+                            "LQG (identified model)": {**design, **LQG_TAKEOFF}}, build)
+    print("\n| figure | target | " + " | ".join(figs) + " |")
+    print("|---|---|" + "---|" * len(figs))
+    for key, target in TARGETS.items():
+        print(f"| {key} | {target} | " + " | ".join(f"{f[key]:.3g}" for f in figs.values())
+              + " |")
+    return 0
+
+
+def _campaign(count: int, workers: int | None, build: Path) -> int:
+    from helirig.identify.campaign import run_campaign, summary
+    from helirig.identify.rig import campaign_rigs
+
+    t0 = time.time()
+    results = run_campaign(campaign_rigs(count), workers, build=build)
+    print(f"{len(results)} rigs in {time.time() - t0:.0f} s")
+    print("\n".join(summary(results)))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    top = argparse.ArgumentParser(prog="python -m helirig.identify",
+                                  description="identification of unknown rigs "
+                                              "(docs/identification.md)")
+    sub = top.add_subparsers(dest="command")
+    worked = sub.add_parser("worked", help="the worked example (default)")
+    worked.add_argument("--out", type=Path, default=Path("results/identify"))
+    campaign = sub.add_parser("campaign", help="the campaign of unknown rigs, on dask")
+    campaign.add_argument("--count", type=int, default=100, help="rigs per reading")
+    campaign.add_argument("--workers", type=int, default=None,
+                          help="local dask workers (default: one per core; 0: no dask)")
+    for p in (worked, campaign):
+        p.add_argument("--build", type=Path, default=BUILD, help="the FMUs' folder")
+    args = top.parse_args(list(sys.argv[1:] if argv is None else argv))
+    if args.command == "campaign":
+        return _campaign(args.count, args.workers, args.build)
+    return _worked(getattr(args, "out", Path("results/identify")),
+                   getattr(args, "build", BUILD))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
