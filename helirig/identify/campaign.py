@@ -20,7 +20,14 @@ import yaml
 
 from helirig import ROOT
 from helirig.design.closed_loop_figures import figures
-from helirig.identify.experiment import T_END, estimation_file, plant_scenario, write_data
+from helirig.identify.experiment import (
+    T_END,
+    WINDOW,
+    estimation_file,
+    plant_scenario,
+    start_guess,
+    write_data,
+)
 from helirig.identify.loop import BUILD, Log
 from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.targets import meets_all
@@ -103,9 +110,10 @@ def one_rig(rig: Rig, build: Path = BUILD) -> RigResult:
         for reading in (False, True):
             name = "corrected" if reading else "printed"
             scenario = folder / f"plant_{name}.yaml"
-            scenario.write_text(yaml.safe_dump(plant_scenario(reading, build)))
+            scenario.write_text(yaml.safe_dump(plant_scenario(
+                reading, start_guess(log, WINDOW[0]), build)))
             file = folder / f"estimate_{name}.yaml"
-            file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
+            file.write_text(yaml.safe_dump(estimation_file(data, scenario, folder),
                                            sort_keys=False))
             results[reading] = run_estimate(file, folder / f"estimate_{name}")
         costs = {r: float(res["cost"]) if res.get("status") == "converged" else float("inf")

@@ -9,14 +9,13 @@ orchestrate estimate, docs/estimation.md).
 
 The estimation: Helicopter.fmu alone driven by the logged voltages, its outputs theta and phi
 fitted. The arm is open-loop unstable near hover (+3.35 1/s), so one simulation of the whole
-minute from one initial state cannot follow the data; the record is cut into windows after
-the take-off, each an experiment of its own with its initial state free (multiple shooting
-without continuity: every window's start is estimated). The reading of the model, a Boolean,
-cannot be fitted: both readings are fitted and the lower cost is kept."""
+minute from one initial state cannot follow the data: multiple shooting (orchestrate
+estimate's method.shooting), the record after the take-off in segments of 2.5 s. The
+reading of the model, a Boolean, cannot be fitted: both readings are fitted and the lower
+cost is kept."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +29,9 @@ T_END = 60.0
 PID = {"rotors_at_rest": True}
 SIGMA = {"heli.theta": 8.0e-4, "heli.phi": 2.2e-3}      # SensorNoise's defaults
 STATES = ("phi", "dphi", "theta", "dtheta", "omega1", "omega2")
-#: windows of the record fitted: after the take-off (about 1.5 s), 5 s each
-WINDOWS = tuple((t0, t0 + 5.0) for t0 in np.arange(3.0, T_END - 4.0, 5.0))
+#: the record fitted: after the take-off (about 1.5 s) to the end; multiple shooting's segments
+WINDOW = (3.0, T_END)
+SEGMENT = 2.5
 #: the free parameters' bounds: the campaign's ranges, widened by half
 BOUNDS = {"l_w": (0.05, 0.14), "C1": (1.5e-5, 3.5e-5), "C2": (0.9e-6, 2.3e-6),
           "T1": (0.6, 1.6), "T2": (0.18, 0.5)}
@@ -64,37 +64,43 @@ def rotor_guess(t: np.ndarray, u: np.ndarray, k: float, tau: float) -> np.ndarra
     return w
 
 
-def estimation_file(data: Path, scenario: Path, log: Log, folder: Path,
-                    windows: Sequence[tuple[float, float]] = WINDOWS) -> dict[str, Any]:
+def estimation_file(data: Path, scenario: Path, folder: Path,
+                    window: tuple[float, float] = WINDOW,
+                    segment: float = SEGMENT) -> dict[str, Any]:
     """The estimation file (as a mapping, paths relative to folder) for the logged data:
-    l_w, C1, C2, T1, T2 free, one experiment per window with all six initial states free,
-    started from the data (angles measured, rates 0, rotor speeds by rotor_guess)."""
-    w1 = rotor_guess(log.t, log.u[:, 0], NOMINAL.k1, NOMINAL.T1)
-    w2 = rotor_guess(log.t, log.u[:, 1], NOMINAL.k2, NOMINAL.T2)
-    experiments = []
-    for i, (t0, t1) in enumerate(windows):
-        k = round(t0 / (log.t[1] - log.t[0]))
-        start = {"phi": float(log.meas[k, 1]), "dphi": 0.0, "theta": float(log.meas[k, 0]),
-                 "dtheta": 0.0, "omega1": float(w1[k]), "omega2": float(w2[k])}
-        experiments.append({
-            "name": f"w{i:02d}", "data": _relative(data, folder),
-            "inputs": {"heli.u1": "u1", "heli.u2": "u2"},
-            "outputs": {"heli.theta": "theta", "heli.phi": "phi"}, "sigma": dict(SIGMA),
-            "start": start, "free_start": list(STATES), "window": [float(t0), float(t1)]})
+    l_w, C1, C2, T1, T2 free from their printed values, the record after the take-off one
+    experiment fitted by multiple shooting (segments of `segment` seconds), every initial
+    state free (from the plant scenario's start values, start_guess)."""
     return {
         "description": "the unknown rig's parameters from its logged closed-loop experiment",
         "scenario": _relative(scenario, folder), "instance": "heli",
         "parameters": {n: {"start": float(getattr(NOMINAL, n)), "min": BOUNDS[n][0],
                            "max": BOUNDS[n][1]} for n in UNCERTAIN},
-        "experiments": experiments}
+        "experiments": [{
+            "name": "closed_loop", "data": _relative(data, folder),
+            "inputs": {"heli.u1": "u1", "heli.u2": "u2"},
+            "outputs": {"heli.theta": "theta", "heli.phi": "phi"}, "sigma": dict(SIGMA),
+            "free_start": list(STATES), "window": [float(window[0]), float(window[1])]}],
+        "method": {"shooting": "multiple", "segment": segment}}
 
 
-def plant_scenario(reading: bool, build: Path = BUILD) -> dict[str, Any]:
-    """Helicopter.fmu alone in the given reading (end stops off: the windows stay clear of
-    the stops), the model being fitted."""
+def start_guess(log: Log, t0: float) -> dict[str, float]:
+    """Where the fit starts the state at t0: the measured angles, rates 0, the rotor speeds
+    the motor model makes of the logged voltages (rotor_guess)."""
+    k = round(t0 / (log.t[1] - log.t[0]))
+    w1 = rotor_guess(log.t, log.u[:, 0], NOMINAL.k1, NOMINAL.T1)
+    w2 = rotor_guess(log.t, log.u[:, 1], NOMINAL.k2, NOMINAL.T2)
+    return {"phi": float(log.meas[k, 1]), "dphi": 0.0, "theta": float(log.meas[k, 0]),
+            "dtheta": 0.0, "omega1": float(w1[k]), "omega2": float(w2[k])}
+
+
+def plant_scenario(reading: bool, start: dict[str, float],
+                   build: Path = BUILD) -> dict[str, Any]:
+    """Helicopter.fmu alone in the given reading, the model being fitted (end stops off: the
+    fitted record stays clear of the stops), starting from `start`."""
     return {"description": f"Helicopter.fmu, {'corrected' if reading else 'printed'} reading",
             "fmus": {"heli": {"path": str((build / "Helicopter.fmu").resolve()),
-                              "parameters": {"corrected": reading}}},
+                              "parameters": {"corrected": reading}, "start": start}},
             "experiment": {"start": 0.0, "stop": T_END, "step": 0.01}}
 
 

@@ -19,9 +19,11 @@ from helirig.design import lqg
 from helirig.design.scenario import phi_reference, theta_reference
 from helirig.identify.experiment import (
     T_END,
+    WINDOW,
     estimation_file,
     log_experiment,
     plant_scenario,
+    start_guess,
     write_data,
 )
 from helirig.identify.loop import BUILD, closed_loop
@@ -68,10 +70,11 @@ def identify(rig: Rig, folder: Path, build: Path = BUILD) -> Identified:
     for reading in (False, True):
         name = "corrected" if reading else "printed"
         scenario = folder / f"plant_{name}.yaml"
-        scenario.write_text(yaml.safe_dump(plant_scenario(reading, build), sort_keys=False),
-                            encoding="utf-8")
+        start = start_guess(log, WINDOW[0])
+        scenario.write_text(yaml.safe_dump(plant_scenario(reading, start, build),
+                                           sort_keys=False), encoding="utf-8")
         file = folder / f"estimate_{name}.yaml"
-        file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
+        file.write_text(yaml.safe_dump(estimation_file(data, scenario, folder),
                                        sort_keys=False), encoding="utf-8")
         results[reading] = run_estimate(file, folder / f"estimate_{name}")
     costs = {r: float(res.get("cost", float("inf"))) if res.get("status") == "converged"

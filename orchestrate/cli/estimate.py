@@ -26,10 +26,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="... on the workers of a running dask scheduler")
     parser.add_argument("--report", action="store_true", help="also write report.html")
     parser.add_argument("--no-plot", action="store_true", help="write no plots")
+    parser.add_argument("--design", action="store_true",
+                        help="fit nothing: rank the file's candidates by the information "
+                             "they would give at the start values (log det of the Fisher "
+                             "information, predicted standard errors, worst correlation); "
+                             "writes DIR/design.json")
+
+
+def design(args: argparse.Namespace) -> int:
+    from orchestrate.estimate import design as ranking
+    from orchestrate.estimate.run import default_out
+    from orchestrate.estimate.spec import load_estimation
+
+    spec, src = load_estimation(args.estimation)
+    results = ranking.rank(spec, src)
+    print(f"design: {spec.description or args.estimation.name} — {len(results)} candidates, "
+          "ranked by the log det of the free parameters' Fisher information at the starts")
+    print(ranking.table(results, spec))
+    path = ranking.write(results, args.out if args.out is not None
+                         else default_out(args.estimation))
+    print(f"wrote {path}")
+    return 0 if all(not r.error for r in results) else 1
 
 
 def command(args: argparse.Namespace) -> int:
     from orchestrate.estimate.run import run_estimation
+
+    if args.design:
+        return design(args)
 
     if args.workers is not None and args.workers < 1:
         from orchestrate.errors import UserError

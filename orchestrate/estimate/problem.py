@@ -251,6 +251,10 @@ def build_problem(spec: EstimationFile, src: Source) -> Problem:
         raise UserError(f"scenario {spec.scenario} not found", src.where(("scenario",)),
                         "the path is relative to the estimation file")
     tgt = _target(scenario, spec, src)
+    if not spec.experiments:
+        raise UserError("the file has candidates but no experiments: nothing to fit",
+                        src.where(("candidates",), key=True),
+                        "rank the candidates with --design, or add experiments with data")
     variables, free = _parameters(spec, src, tgt)
     experiments = [_experiment(i, e, spec, src, tgt, free)
                    for i, e in enumerate(spec.experiments)]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
@@ -69,6 +69,27 @@ class Method(Strict):
     max_iterations: int = Field(100, ge=1, description="most trust-region iterations per start")
 
 
+class CandidateSpec(Strict):
+    name: str = Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$",
+                      description="the candidate's name (letters, digits, _ and -)")
+    scenario: str = Field(description="the experiment as a scenario, relative to this file: "
+                                      "an open loop with stimuli or a closed loop, holding the "
+                                      "estimated instance; run once at the start values")
+    outputs: list[str] = Field(min_length=1, description="instance.output signals that "
+                                                         "would be measured")
+    sigma: dict[str, float] = Field(description="instance.output: the measurement noise's "
+                                                "standard deviation (a number > 0)")
+    free_start: list[str] = Field(default_factory=list,
+                                  description="states whose initial values would be "
+                                              "estimated too")
+    window: list[float] | None = Field(None, min_length=2, max_length=2,
+                                       description="[t0, t1]: the part that would be fitted "
+                                                   "(default: all)")
+    segment: float | None = Field(None, gt=0, description="multiple shooting's segments "
+                                                          "[s]: each with all its initial "
+                                                          "states free (default: one)")
+
+
 class EstimationFile(Strict):
     description: str = Field("", description="one line saying what is fitted")
     scenario: str = Field(description="the scenario (FMUs, fixed parameters), relative to "
@@ -76,8 +97,15 @@ class EstimationFile(Strict):
     instance: str = Field(description="the instance whose parameters are estimated")
     parameters: dict[str, ParameterSpec] = Field(
         min_length=1, description="the free parameters: NAME: {start, min, max}")
-    experiments: list[ExperimentSpec] = Field(min_length=1,
+    experiments: list[ExperimentSpec] = Field(default_factory=list,
                                               description="the experiments (data files)")
+    candidates: list[CandidateSpec] = Field(
+        default_factory=list, description="experiments to compare before any is run "
+                                          "(--design): {name, scenario, outputs, sigma, "
+                                          "free_start, window}")
+    limits: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        default_factory=dict, description="instance.variable: [low, high] the rig allows "
+                                          "(--design flags a candidate that leaves them)")
     validation: list[str] = Field(default_factory=list,
                                   description="names of experiments only predicted, not fitted")
     method: Method = Field(default_factory=Method,
@@ -93,6 +121,8 @@ def _model_at(loc: Sequence[str | int]) -> Any:
         return ExperimentSpec
     if loc[0] == "method" and len(loc) == 1:
         return Method
+    if loc[0] == "candidates" and len(loc) == 2:
+        return CandidateSpec
     return None
 
 
@@ -124,6 +154,11 @@ def _check(spec: EstimationFile, src: Source) -> None:
             raise UserError(f"parameter {name}: start {p.start:g} is not within "
                             f"[{p.min:g}, {p.max:g}]", src.where(("parameters", name, "start")),
                             "choose a start between min and max")
+    if not spec.experiments and not spec.candidates:
+        raise UserError("the file has neither experiments nor candidates", src.where(()),
+                        "add experiments: [{name, data, inputs, outputs, sigma}] to fit, or "
+                        "candidates: [{name, scenario, outputs, sigma}] to compare (--design)")
+    _check_candidates(spec, src)
     names = [e.name for e in spec.experiments]
     for i, e in enumerate(spec.experiments):
         if names.index(e.name) != i:
@@ -162,9 +197,38 @@ def _check(spec: EstimationFile, src: Source) -> None:
         if name not in names:
             raise UserError(f"validation names {name!r}, which is no experiment",
                             src.where(("validation", i)), "experiments: " + ", ".join(names))
-    if all(e.name in spec.validation for e in spec.experiments):
+    if spec.experiments and all(e.name in spec.validation for e in spec.experiments):
         raise UserError("every experiment is a validation experiment: nothing to fit",
                         src.where(("validation",)), "leave at least one experiment to fit")
+
+
+def _check_candidates(spec: EstimationFile, src: Source) -> None:
+    names = [c.name for c in spec.candidates]
+    for i, c in enumerate(spec.candidates):
+        at = ("candidates", i)
+        if names.index(c.name) != i:
+            raise UserError(f"candidate name {c.name!r} is used twice", src.where((*at, "name")),
+                            "give each a unique name")
+        for signal in c.outputs:
+            if signal not in c.sigma:
+                raise UserError(f"output {signal} has no sigma", src.where((*at, "sigma")),
+                                f"add {signal}: <standard deviation> under sigma")
+        for signal, value in c.sigma.items():
+            if signal not in c.outputs:
+                raise UserError(f"sigma names {signal}, which is not among the outputs",
+                                src.where((*at, "sigma", signal), key=True),
+                                "outputs: " + ", ".join(c.outputs))
+            if not (math.isfinite(value) and value > 0):
+                raise UserError(f"sigma of {signal} is {value:g}: it must be a number > 0",
+                                src.where((*at, "sigma", signal)),
+                                "give the measurement noise's standard deviation")
+        if c.window is not None and not c.window[0] < c.window[1]:
+            raise UserError(f"window {c.window} is empty", src.where((*at, "window")),
+                            "write [t0, t1], t0 < t1")
+    for signal, (lo, hi) in spec.limits.items():
+        if not lo < hi:
+            raise UserError(f"limits of {signal}: [{lo:g}, {hi:g}] is empty",
+                            src.where(("limits", signal)), "write [low, high], low < high")
 
 
 def load_estimation(file: Path) -> tuple[EstimationFile, Source]:
