@@ -22,7 +22,7 @@ from helirig import ROOT
 from helirig.design.closed_loop_figures import figures
 from helirig.identify.experiment import (
     T_END,
-    WINDOW,
+    WINDOWS,
     estimation_file,
     plant_scenario,
     start_guess,
@@ -111,9 +111,9 @@ def one_rig(rig: Rig, build: Path = BUILD) -> RigResult:
             name = "corrected" if reading else "printed"
             scenario = folder / f"plant_{name}.yaml"
             scenario.write_text(yaml.safe_dump(plant_scenario(
-                reading, start_guess(log, WINDOW[0]), build)))
+                reading, start_guess(log, WINDOWS[0][0]), build)))
             file = folder / f"estimate_{name}.yaml"
-            file.write_text(yaml.safe_dump(estimation_file(data, scenario, folder),
+            file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
                                            sort_keys=False))
             results[reading] = run_estimate(file, folder / f"estimate_{name}")
         costs = {r: float(res["cost"]) if res.get("status") == "converged" else float("inf")

@@ -9,13 +9,14 @@ orchestrate estimate, docs/estimation.md).
 
 The estimation: Helicopter.fmu alone driven by the logged voltages, its outputs theta and phi
 fitted. The arm is open-loop unstable near hover (+3.35 1/s), so one simulation of the whole
-minute from one initial state cannot follow the data: multiple shooting (orchestrate
-estimate's method.shooting), the record after the take-off in segments of 2.5 s. The
+minute from one initial state cannot follow the data: the record after the take-off is cut
+into windows of 2.5 s, each an experiment with all its initial states free. The
 reading of the model, a Boolean, cannot be fitted: both readings are fitted and the lower
 cost is kept."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,9 +30,11 @@ T_END = 60.0
 PID = {"rotors_at_rest": True}
 SIGMA = {"heli.theta": 8.0e-4, "heli.phi": 2.2e-3}      # SensorNoise's defaults
 STATES = ("phi", "dphi", "theta", "dtheta", "omega1", "omega2")
-#: the record fitted: after the take-off (about 1.5 s) to the end; multiple shooting's segments
-WINDOW = (3.0, T_END)
-SEGMENT = 2.5
+#: the record fitted: windows of 2.5 s after the take-off (about 1.5 s), each fitted from its
+#: own initial state (over 2.5 s an initial error of the unstable arm grows 4400-fold)
+WINDOWS = tuple((t0, t0 + 2.5) for t0 in np.arange(3.0, 23.0 - 1e-9, 2.5))
+TOLERANCE = 1e-8
+MAX_ITERATIONS = 600
 #: the free parameters' bounds: the campaign's ranges, widened by half
 BOUNDS = {"l_w": (0.05, 0.14), "C1": (1.5e-5, 3.5e-5), "C2": (0.9e-6, 2.3e-6),
           "T1": (0.6, 1.6), "T2": (0.18, 0.5)}
@@ -64,24 +67,24 @@ def rotor_guess(t: np.ndarray, u: np.ndarray, k: float, tau: float) -> np.ndarra
     return w
 
 
-def estimation_file(data: Path, scenario: Path, folder: Path,
-                    window: tuple[float, float] = WINDOW,
-                    segment: float = SEGMENT) -> dict[str, Any]:
+def estimation_file(data: Path, scenario: Path, log: Log, folder: Path,
+                    windows: Sequence[tuple[float, float]] = WINDOWS) -> dict[str, Any]:
     """The estimation file (as a mapping, paths relative to folder) for the logged data:
-    l_w, C1, C2, T1, T2 free from their printed values, the record after the take-off one
-    experiment fitted by multiple shooting (segments of `segment` seconds), every initial
-    state free (from the plant scenario's start values, start_guess)."""
+    l_w, C1, C2, T1, T2 free from their printed values; the record cut into short windows,
+    each an experiment of its own with every initial state free from start_guess."""
+    experiments = [{
+        "name": f"w{i:02d}", "data": _relative(data, folder),
+        "inputs": {"heli.u1": "u1", "heli.u2": "u2"},
+        "outputs": {"heli.theta": "theta", "heli.phi": "phi"}, "sigma": dict(SIGMA),
+        "start": start_guess(log, t0), "free_start": list(STATES),
+        "window": [float(t0), float(t1)]} for i, (t0, t1) in enumerate(windows)]
     return {
         "description": "the unknown rig's parameters from its logged closed-loop experiment",
         "scenario": _relative(scenario, folder), "instance": "heli",
         "parameters": {n: {"start": float(getattr(NOMINAL, n)), "min": BOUNDS[n][0],
                            "max": BOUNDS[n][1]} for n in UNCERTAIN},
-        "experiments": [{
-            "name": "closed_loop", "data": _relative(data, folder),
-            "inputs": {"heli.u1": "u1", "heli.u2": "u2"},
-            "outputs": {"heli.theta": "theta", "heli.phi": "phi"}, "sigma": dict(SIGMA),
-            "free_start": list(STATES), "window": [float(window[0]), float(window[1])]}],
-        "method": {"shooting": "multiple", "segment": segment}}
+        "experiments": experiments,
+        "method": {"tolerance": TOLERANCE, "max_iterations": MAX_ITERATIONS}}
 
 
 def start_guess(log: Log, t0: float) -> dict[str, float]:

@@ -19,7 +19,7 @@ from helirig.design import lqg
 from helirig.design.scenario import phi_reference, theta_reference
 from helirig.identify.experiment import (
     T_END,
-    WINDOW,
+    WINDOWS,
     estimation_file,
     log_experiment,
     plant_scenario,
@@ -70,11 +70,11 @@ def identify(rig: Rig, folder: Path, build: Path = BUILD) -> Identified:
     for reading in (False, True):
         name = "corrected" if reading else "printed"
         scenario = folder / f"plant_{name}.yaml"
-        start = start_guess(log, WINDOW[0])
+        start = start_guess(log, WINDOWS[0][0])
         scenario.write_text(yaml.safe_dump(plant_scenario(reading, start, build),
                                            sort_keys=False), encoding="utf-8")
         file = folder / f"estimate_{name}.yaml"
-        file.write_text(yaml.safe_dump(estimation_file(data, scenario, folder),
+        file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
                                        sort_keys=False), encoding="utf-8")
         results[reading] = run_estimate(file, folder / f"estimate_{name}")
     costs = {r: float(res.get("cost", float("inf"))) if res.get("status") == "converged"

@@ -178,11 +178,6 @@ def _check(spec: EstimationFile, src: Source) -> None:
                 raise UserError(f"output {signal} has no sigma",
                                 src.where(("experiments", i, "sigma")),
                                 f"add {signal}: <standard deviation> under sigma")
-        for state in e.free_start:
-            if state in e.start:
-                raise UserError(f"{state} is both known (start) and free (free_start)",
-                                src.where(("experiments", i, "free_start")),
-                                "keep it in one of the two")
         if e.window is not None and not e.window[0] < e.window[1]:
             raise UserError(f"window {e.window} is empty",
                             src.where(("experiments", i, "window")), "write [t0, t1], t0 < t1")
