@@ -11,6 +11,7 @@ the sensors' noise, and costs 100 times more."""
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,10 @@ from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.targets import meets_all
 from helirig.identify.worked import LQG_PRINTED, LQG_TAKEOFF, PID_PRINTED, redesign, run_estimate
 from orchestrate import run_scenario, scenario_from_dict
+
+#: the short version's record (CI): one window level (theta = 0, the phi step) and two at
+#: theta = -0.5 rad after the first theta step, where the readings' lever arms differ
+SHORT_WINDOWS = ((3.0, 5.5), (15.5, 18.0), (18.0, 20.5))
 
 
 @dataclass(frozen=True)
@@ -99,7 +104,8 @@ def logged(data: np.ndarray) -> Log:
                np.zeros(t.size, dtype=np.int64))
 
 
-def one_rig(rig: Rig, build: Path = BUILD) -> RigResult:
+def one_rig(rig: Rig, build: Path = BUILD,
+            windows: Sequence[tuple[float, float]] = WINDOWS) -> RigResult:
     """Everything for one rig, in a temporary folder (a dask task)."""
     with tempfile.TemporaryDirectory(prefix=f"identify-{rig.name}-") as tmp:
         folder = Path(tmp)
@@ -111,10 +117,10 @@ def one_rig(rig: Rig, build: Path = BUILD) -> RigResult:
             name = "corrected" if reading else "printed"
             scenario = folder / f"plant_{name}.yaml"
             scenario.write_text(yaml.safe_dump(plant_scenario(
-                reading, start_guess(log, WINDOWS[0][0]), build)))
+                reading, start_guess(log, windows[0][0]), build)))
             file = folder / f"estimate_{name}.yaml"
-            file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
-                                           sort_keys=False))
+            file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder,
+                                                           windows), sort_keys=False))
             results[reading] = run_estimate(file, folder / f"estimate_{name}")
         costs = {r: float(res["cost"]) if res.get("status") == "converged" else float("inf")
                  for r, res in results.items()}
@@ -133,15 +139,16 @@ def one_rig(rig: Rig, build: Path = BUILD) -> RigResult:
 
 
 def run_campaign(rigs: list[Rig], workers: int | None = None, scheduler: str | None = None,
-                 build: Path = BUILD) -> list[RigResult]:
+                 build: Path = BUILD, windows: Sequence[tuple[float, float]] = WINDOWS
+                 ) -> list[RigResult]:
     """one_rig for every rig on dask (workers local processes, or the scheduler's cluster);
     workers = 0: in this process."""
     if workers == 0:
-        return [one_rig(r, build) for r in rigs]
+        return [one_rig(r, build, windows) for r in rigs]
     from orchestrate.sweep.execute import dask_client
 
     with dask_client(workers, scheduler) as client:
-        futures = client.map(one_rig, rigs, build=build, pure=False)
+        futures = client.map(one_rig, rigs, build=build, windows=windows, pure=False)
         results: list[RigResult] = client.gather(futures)
     return results
 

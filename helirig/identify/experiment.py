@@ -16,12 +16,13 @@ cost is kept."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from helirig import ROOT
 from helirig.design.scenario import phi_reference, theta_reference
 from helirig.identify.loop import BUILD, Log, closed_loop
 from helirig.identify.rig import NOMINAL, UNCERTAIN, Rig
@@ -40,8 +41,26 @@ BOUNDS = {"l_w": (0.05, 0.14), "C1": (1.5e-5, 3.5e-5), "C2": (0.9e-6, 2.3e-6),
           "T1": (0.6, 1.6), "T2": (0.18, 0.5)}
 
 
-def log_experiment(rig: Rig, build: Path = BUILD, t_end: float = T_END) -> Log:
-    return closed_loop(rig, theta_reference, phi_reference, t_end, PID, build=build)
+CHIRP = ROOT / "scenarios" / "identification" / "chirp.csv"
+
+
+def chirp_reference(path: Path = CHIRP) -> Callable[[float], float]:
+    """The theta reference of scenarios/identification/takeoff_chirp.yaml (held samples)."""
+    table = np.loadtxt(path, delimiter=",", skiprows=1)
+
+    def theta_ref(t: float) -> float:
+        k = int(np.searchsorted(table[:, 0], t + 1e-9, side="right")) - 1
+        return float(table[max(k, 0), 1])
+    return theta_ref
+
+
+def log_experiment(rig: Rig, build: Path = BUILD, t_end: float = T_END,
+                   experiment: str = "takeoff_square") -> Log:
+    """The closed-loop experiment of scenarios/identification/<experiment>.yaml on the rig:
+    takeoff_square (the theta square wave) or takeoff_chirp."""
+    theta_ref = {"takeoff_square": theta_reference,
+                 "takeoff_chirp": chirp_reference()}[experiment]
+    return closed_loop(rig, theta_ref, phi_reference, t_end, PID, build=build)
 
 
 def write_data(log: Log, path: Path) -> Path:
