@@ -103,3 +103,54 @@ def test_worked_rig_is_the_issues_rig() -> None:
     assert [getattr(p, k) / getattr(n, k) for k in ("C1", "C2", "T1", "T2")] == \
         pytest.approx([0.88, 1.15, 1.10, 0.92])
     assert not math.isclose(p.C1, n.C1)
+
+
+def test_the_estimation_files_are_valid_and_cut_the_record_into_windows(
+        fmus: dict[str, Path], tmp_path: Path) -> None:
+    from helirig.identify.experiment import (
+        WINDOWS,
+        estimation_file,
+        plant_scenario,
+        start_guess,
+        write_data,
+    )
+    from helirig.identify.loop import Log
+    from orchestrate.estimate.problem import build_problem
+    from orchestrate.estimate.spec import load_estimation
+
+    t = np.round(np.arange(0.0, 24.0 + 1e-9, 0.01), 10)
+    rng = np.random.default_rng(3)
+    u = np.column_stack([3.0 + 0.1 * rng.standard_normal(t.size), np.full(t.size, -4.0)])
+    meas = 0.01 * rng.standard_normal((t.size, 2))
+    log = Log(t, np.zeros((t.size, 6)), u, meas, np.zeros((t.size, 2)),
+              np.zeros(t.size, dtype=np.int64))
+    data = write_data(log, tmp_path / "data" / "experiment.csv")
+    scenario = tmp_path / "plant.yaml"
+    scenario.write_text(yaml.safe_dump(plant_scenario(True, start_guess(log, 3.0),
+                                                      fmus["Helicopter"].parent)))
+    path = tmp_path / "estimate.yaml"
+    path.write_text(yaml.safe_dump(estimation_file(data, scenario, log, tmp_path)))
+    problem = build_problem(*load_estimation(path))
+    assert [e.name for e in problem.experiments] == [f"w{i:02d}" for i in range(len(WINDOWS))]
+    for e, (t0, t1) in zip(problem.experiments, WINDOWS, strict=True):
+        assert e.times[0] == pytest.approx(t0) and e.times[-1] == pytest.approx(t1)
+        k = round(t0 / 0.01)
+        # every window starts at its own guess: the measured angles at its first sample
+        assert e.x0[2] == meas[k, 0] and e.x0[0] == meas[k, 1]
+        assert len(e.free) == 6
+    # rotor guess: the first-order motor model, here from a constant u2 = -4 V from rest
+    w2 = problem.experiments[-1].x0[5]
+    t0 = WINDOWS[-1][0]
+    assert w2 == pytest.approx(-4.0 / 1.39e-2 * (1 - math.exp(-t0 / 0.33)), rel=1e-3)
+
+
+def test_the_chirp_is_the_scenarios_table_stimulus() -> None:
+    from helirig.identify.experiment import CHIRP, chirp_reference
+    from orchestrate.scenario.stimuli import TableStimulus, load_table
+
+    ref = chirp_reference()
+    stimulus = TableStimulus(type="table", file=str(CHIRP), interpolation="hold")
+    t = np.round(np.arange(0.0, 60.0, 0.01), 10)
+    table = load_table(CHIRP, None, None)
+    expected = stimulus.evaluate(t, table)
+    assert np.array_equal([ref(x) for x in t], expected)
