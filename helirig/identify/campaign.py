@@ -32,7 +32,16 @@ from helirig.identify.experiment import (
 from helirig.identify.loop import BUILD, Log
 from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.targets import meets_all
-from helirig.identify.worked import LQG_PRINTED, LQG_TAKEOFF, PID_PRINTED, redesign, run_estimate
+from helirig.identify.worked import (
+    LQG_PRINTED,
+    LQG_TAKEOFF,
+    PID_PRINTED,
+    choose_reading,
+    cost_of,
+    identified_values,
+    redesign,
+    run_estimate,
+)
 from orchestrate import run_scenario, scenario_from_dict
 
 #: the short version's record (CI): one window level (theta = 0, the phi step) and two at
@@ -122,14 +131,11 @@ def one_rig(rig: Rig, build: Path = BUILD,
             file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder,
                                                            windows), sort_keys=False))
             results[reading] = run_estimate(file, folder / f"estimate_{name}")
-        costs = {r: float(res["cost"]) if res.get("status") == "converged" else float("inf")
-                 for r, res in results.items()}
-        reading = min(costs, key=lambda r: costs[r])
-        if costs[reading] == float("inf"):
+        costs = {r: cost_of(res) for r, res in results.items()}
+        reading = choose_reading(results)
+        if reading is None:
             return RigResult(rig, None, {}, costs, {}, printed, "no estimate converged")
-        values: dict[str, float | bool] = {n: float(e["value"]) for n, e in
-                                           results[reading]["parameters"].items()}
-        values["corrected"] = reading
+        values = identified_values(results, reading)
         parameters = folder / "parameters.yaml"
         parameters.write_text(yaml.safe_dump({"parameters": values}))
         design = redesign(parameters, folder / "lqg.yaml", build / "Helicopter.fmu")

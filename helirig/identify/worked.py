@@ -61,6 +61,29 @@ def run_estimate(file: Path, out: Path) -> dict[str, Any]:
     return data
 
 
+def cost_of(result: dict[str, Any]) -> float:
+    """An estimate's cost; infinite when it failed or did not converge."""
+    if result.get("status") != "converged":
+        return float("inf")
+    return float(result["cost"])
+
+
+def choose_reading(results: dict[bool, dict[str, Any]]) -> bool | None:
+    """The reading whose converged fit has the lower cost (None: neither converged)."""
+    costs = {r: cost_of(res) for r, res in results.items()}
+    best = min(costs, key=lambda r: costs[r])
+    return None if costs[best] == float("inf") else best
+
+
+def identified_values(results: dict[bool, dict[str, Any]],
+                      reading: bool) -> dict[str, float | bool]:
+    """The estimates of the reading kept, and the reading, as parameters.yaml holds them."""
+    values: dict[str, float | bool] = {n: float(e["value"]) for n, e in
+                                       results[reading]["parameters"].items()}
+    values["corrected"] = reading
+    return values
+
+
 def identify(rig: Rig, folder: Path, build: Path = BUILD) -> Identified:
     """Log the rig's experiment into folder, estimate in both readings, keep the better."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -77,16 +100,12 @@ def identify(rig: Rig, folder: Path, build: Path = BUILD) -> Identified:
         file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
                                        sort_keys=False), encoding="utf-8")
         results[reading] = run_estimate(file, folder / f"estimate_{name}")
-    costs = {r: float(res.get("cost", float("inf"))) if res.get("status") == "converged"
-             else float("inf") for r, res in results.items()}
-    reading = min(costs, key=lambda r: costs[r])
-    if costs[reading] == float("inf"):
+    reading = choose_reading(results)
+    if reading is None:
         raise RuntimeError(f"{rig.name}: no estimate converged: "
                            + "; ".join(str(r.get("message", r.get("status")))
                                        for r in results.values()))
-    values: dict[str, float | bool] = {n: float(e["value"]) for n, e in
-                                       results[reading]["parameters"].items()}
-    values["corrected"] = reading
+    values = identified_values(results, reading)
     path = folder / "parameters.yaml"
     path.write_text(yaml.safe_dump({"parameters": values}, sort_keys=False), encoding="utf-8")
     return Identified(results, reading, values, path)
