@@ -154,3 +154,30 @@ def test_the_chirp_is_the_scenarios_table_stimulus() -> None:
     table = load_table(CHIRP, None, None)
     expected = stimulus.evaluate(t, table)
     assert np.array_equal([ref(x) for x in t], expected)
+
+
+def test_campaign_rigs_with_their_true_model_meet_every_target(
+        fmus: dict[str, Path], tmp_path: Path) -> None:
+    """The campaign's short version without the fit (CI): on a printed and a corrected rig
+    of the campaign's draws, the LQG redesigned on the rig's true parameters and reading
+    meets every target from a take-off; the printed-model LQG misses the coupling on the
+    corrected rig (the lever arm it does not know)."""
+    from helirig.design.closed_loop_figures import figures
+    from helirig.identify.campaign import run_on_rig
+    from helirig.identify.rig import UNCERTAIN
+    from helirig.identify.targets import meets_all, met
+    from helirig.identify.worked import LQG_PRINTED, LQG_TAKEOFF, redesign
+
+    build = fmus["Helicopter"].parent
+    rigs = campaign_rigs(count=2)
+    for rig in (rigs[0], rigs[3]):
+        truth: dict[str, float | bool] = dict(rig.truth())
+        truth["corrected"] = rig.plant.corrected
+        path = tmp_path / f"{rig.name}.yaml"
+        path.write_text(yaml.safe_dump({"parameters": truth}))
+        design = redesign(path, tmp_path / f"{rig.name}_lqg.yaml", fmus["Helicopter"])
+        assert {k: design[k] for k in (*UNCERTAIN, "corrected")} == truth
+        figs = figures(run_on_rig(rig, {**design, **LQG_TAKEOFF}, tmp_path / rig.name, build))
+        assert meets_all(figs), {k: v for k, v in met(figs).items() if not v}
+    printed = figures(run_on_rig(rigs[3], LQG_PRINTED, tmp_path / "printed", build))
+    assert rigs[3].plant.corrected and printed["phi disturbance [mrad]"] > 5.0
