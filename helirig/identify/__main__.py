@@ -64,6 +64,14 @@ def _campaign(count: int, workers: int | None, build: Path) -> int:
     t0 = time.time()
     results = run_campaign(campaign_rigs(count), workers, build=build)
     print(f"{len(results)} rigs in {time.time() - t0:.0f} s")
+    for r in results:   # every rig: the costs per reading (inf: not converged), what came out
+        costs = ", ".join(f"{'corrected' if k else 'printed'} {v:.6g}"
+                          for k, v in r.costs.items())
+        kept = "-" if r.reading is None else ("corrected" if r.reading else "printed")
+        print(f"  {r.rig.name}: costs {costs}; kept {kept}; identified LQG "
+              f"{'meets' if r.identified_ok else 'misses'}, printed LQG "
+              f"{'meets' if r.printed_ok else 'misses'} every target"
+              + (f"; {r.error}" if r.error else ""))
     print("\n".join(summary(results)))
     return 0
 
