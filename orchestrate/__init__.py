@@ -1,4 +1,4 @@
-"""A co-simulation master for FMI 2.0 co-simulation FMUs, built on fmpy.
+"""A co-simulation master for FMI 2.0 and FMI 3.0 co-simulation FMUs, built on fmpy.
 
 Its folders follow the data flow, each stage importing only the ones before it:
 errors, paths < fmi < scenario < run < results < validation < control, sweep < cli.
@@ -9,7 +9,7 @@ From Python::
     result = run_scenario("scenarios/closed_loop.yaml")      # files + structured array
     result.data["heli.theta"]
 
-For repeated runs on live instances (fmi2Reset between runs)::
+For repeated runs on live instances (reset between runs)::
 
     from orchestrate import Instances, build_system, load_scenario, simulate
     system = build_system(load_scenario("scenarios/closed_loop.yaml"))

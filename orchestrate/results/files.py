@@ -11,10 +11,12 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from orchestrate.errors import UserError
+from orchestrate.errors import OutputError, UserError
 from orchestrate.fmi.names import FmuFailure
 from orchestrate.paths import display_path
+from orchestrate.results import atomic
 from orchestrate.results.formats import (
     SUFFIX,
     MissingPyarrow,
@@ -23,10 +25,8 @@ from orchestrate.results.formats import (
     write_result,
 )
 from orchestrate.results.provenance import COMMAND, command_line
-from orchestrate.results.report.html import REPORT
 from orchestrate.results.run_meta import plot_specs, run_meta, wiring
 from orchestrate.run.checks import ENUMERATION, declared_variables
-from orchestrate.run.error_estimate import ErrorEstimate, estimate, half_step
 from orchestrate.run.pacing import Pacer
 from orchestrate.run.plan import result_columns
 from orchestrate.run.recorder import Column
@@ -35,6 +35,9 @@ from orchestrate.run.signals import signals_from_columns
 from orchestrate.run.system import Instances, System, build_system
 from orchestrate.scenario.load import load_scenario
 from orchestrate.scenario.schema import Scenario
+
+if TYPE_CHECKING:
+    from orchestrate.run.error_estimate import ErrorEstimate
 
 # ---- complete runs ----------------------------------------------------------------------------
 
@@ -163,11 +166,18 @@ def _meta(system: System, run: RunData, files: list[Path]) -> dict[str, object]:
     return meta
 
 
+class _LogFile(logging.FileHandler):
+    """run.log: kept as far as the disk lets it be written (no traceback when it is full)."""
+
+    def handleError(self, record: logging.LogRecord) -> None:
+        pass
+
+
 class _RunLog:
     """Everything the orchestrator and the FMUs log goes to <out>/run.log during a run."""
 
     def __init__(self, path: Path):
-        self.handler = logging.FileHandler(path, mode="w", encoding="utf-8")
+        self.handler = _LogFile(path, mode="w", encoding="utf-8")
         self.handler.setFormatter(logging.Formatter("%(levelname)-8s %(name)s: %(message)s"))
         self.handler.setLevel(logging.DEBUG)
         self.previous = LOG.level
@@ -177,7 +187,10 @@ class _RunLog:
         LOG.setLevel(logging.DEBUG)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, exc: BaseException | None, tb: object) -> None:
+        if isinstance(exc, OutputError):   # the command line says it too (exit status 1)
+            self.handler.handle(LOG.makeRecord(LOG.name, logging.ERROR, __file__, 0, "%s",
+                                               (exc,), None))
         LOG.removeHandler(self.handler)
         LOG.setLevel(self.previous)
         self.handler.close()
@@ -188,6 +201,8 @@ def _estimate(system: System, live: Instances, run: RunData, progress: bool,
     """The second run at step/2 on the same instances and the estimate (or why not)."""
     if not run.ok:
         return None, "the run at the chosen step did not complete"
+    from orchestrate.run.error_estimate import estimate, half_step
+
     LOG.info("error estimate: the same system at step %r", system.step / 2)
     fine = simulate(half_step(system), live, progress=progress, loop=loop)
     if not fine.ok:
@@ -255,7 +270,7 @@ def run_system(system: System, out_dir: str | Path | None = None, *,
         if error_estimate:
             meta["error_estimate"] = (found[0].as_dict() if found[0] is not None
                                       else {"none": found[1]})
-        result.meta.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        atomic.write_text(result.meta, json.dumps(meta, indent=2) + "\n")
         if (system.scenario.output.plot if plot is None else plot) and len(run.data) > 1:
             from orchestrate.results.panel_plot import plot_by_meaning  # matplotlib
 
@@ -265,6 +280,8 @@ def run_system(system: System, out_dir: str | Path | None = None, *,
         if run.failure is not None or run.overrun is not None:
             LOG.error("%s", run.failure or run.overrun)
         if report:
+            from orchestrate.results.report.html import REPORT
+
             result.report = out / REPORT
         LOG.info("%s", result.summary())
     if report:       # after run.log is closed: the report shows its last lines

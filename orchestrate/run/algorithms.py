@@ -4,7 +4,7 @@ Communication points are t_k = start + k * step, computed from the integer k. Pe
 step from t_k:
 
 * Gauss-Seidel: the instances step one after another in the system's order; just before its
-  fmi2DoStep each instance gets its inputs from the latest outputs (instances stepped earlier
+  step each instance gets its inputs from the latest outputs (instances stepped earlier
   in this macro step already show their values at t_k+1), and right after it its outputs are
   read.
 * Jacobi (libcosim's fixed-step algorithm): every instance gets its inputs from the outputs
@@ -18,8 +18,8 @@ time) and hold until its next step is over: libcosim's decimation. Stimuli are s
 t_k (zero-order hold) in both algorithms.
 
 The step loop is generated for each plan (loop.py); this module emits its part of a macro
-step: per instance the copies of its inputs and its fmi2Set<T> calls, its fmi2DoStep, its
-fmi2Get<T> calls, each guarded by the instance's step multiple, in the algorithm's order.
+step: per instance the copies of its inputs and its set calls (one per type), its step, its
+get calls, each guarded by the instance's step multiple, in the algorithm's order.
 Values move between ctypes views of the buses one by one; sets of more than COPY_LIMIT
 values gather them from the output bus with one ``ndarray.take`` (stimuli among them are
 then staged into the output bus first, staging.py).
@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from orchestrate.fmi.instance import ClockTick
+from orchestrate.fmi.names import Status
 from orchestrate.run.loop.loopsource import LoopWriter
 from orchestrate.run.plan import InstancePlan, Plan
 from orchestrate.run.recorder import PRE
@@ -54,9 +56,16 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
             w.call(indent, w.bind(f"take{i}_{j}", plan.buses[(PRE, call.kind)].take),
                    [w.bind(f"src{i}_{j}", call.source_index), "None",
                     w.bind(f"dst{i}_{j}", call.target), "'clip'"])
+        if call.scratch is not None:   # values of a narrower C type (FMI 3.0): from the
+            scratch = w.bind(f"sb{i}_{j}", call.scratch)   # input bus, and back as the FMU
+            for pos in range(len(call.sources)):            # gets them (what is recorded)
+                w.copy(indent, f"{scratch}[{pos}]", w.input(call.kind, call.lo + pos))
+                w.copy(indent, w.input(call.kind, call.lo + pos), f"{scratch}[{pos}]")
+        n = w.bind(f"sn{i}_{j}", call.n)
+        values = n if call.values is None else w.bind(f"sv{i}_{j}", call.values)
         w.checked_call(indent, i, call.name, w.bind(f"set{i}_{j}", call.function),
-                       [comp, w.bind(f"svr{i}_{j}", call.vrs), w.bind(f"sn{i}_{j}", call.n),
-                        w.bind(f"sp{i}_{j}", call.pointer)])
+                       [comp, w.bind(f"svr{i}_{j}", call.vrs), n,
+                        w.bind(f"sp{i}_{j}", call.pointer), *([values] if call.counted else [])])
 
 
 def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
@@ -65,17 +74,79 @@ def _step(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     h_c = w.bind(f"h{i}", inst.h)
     if inst.multiple != 1:   # the last step of a multiple may end at the stop time
         h_c = w.step_size(h_c, inst.k_last_full)
-    w.checked_call(indent, i, "fmi2DoStep", w.bind(f"step{i}", inst.slave.raw.do_step),
-                   [comp, w.time, h_c, w.true])
+    slave = inst.slave
+    do_step = slave.raw.do_step
+    outputs = [w.bind(f"so{i}_{j}", p) for j, p in enumerate(slave.step_pointers)]
+    w.checked_call(indent, i, do_step.name, w.bind(f"step{i}", do_step.function),
+                   [comp, w.time, h_c, w.true, *outputs])
+    if slave.terminate_flag is not None:   # the step asked to end the run (FMI 3.0)
+        w.stop_if(indent, i, do_step.name, f"term{i}", slave.terminate_flag,
+                  int(Status.DISCARD))
+    if slave.events is not None:
+        _events(w, inst, comp, indent)
+
+
+EVENT_TIME_TOL = 1e-9     # a step ending this close before the next time event reaches it
+
+
+def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
+    """Event Mode after the step, when the step needs it or reached the next time event:
+    enter it, update the discrete states until no update is needed again, back to Step
+    Mode; an update that ends the simulation stops the run as the step's termination."""
+    i, slave = inst.index, inst.slave
+    ev = slave.events
+    assert ev is not None
+    reached = w.value(f"er{i}", ev.reached)
+    due = w.all_of(w.value(f"ed{i}", ev.next_defined),
+                   f"{reached} + {EVENT_TIME_TOL!r} * (1.0 + {w.absolute(reached)}) >= "
+                   f"{w.value(f'et{i}', ev.next_time)}")
+    ticks = [_tick(w, c) for c in slave.ticks]
+    inner = w.when(indent, w.any_of(w.value(f"en{i}", ev.needed), due, *ticks))
+    w.checked_call(inner, i, ev.enter.name, w.bind(f"eenter{i}", ev.enter.function), [comp])
+    _clocks(w, inst, comp, inner, ticks, inputs=True)
+    again = w.repeat(inner)
+    w.checked_call(again, i, ev.update.name, w.bind(f"eupdate{i}", ev.update.function),
+                   [comp, *(w.bind(f"eu{i}_{j}", p) for j, p in enumerate(ev.update_pointers))])
+    w.until_not(again, w.value(f"ea{i}", ev.again))
+    _clocks(w, inst, comp, inner, ticks, inputs=False)
+    w.stop_if(inner, i, slave.raw.do_step.name, f"eterm{i}", ev.terminate, int(Status.DISCARD))
+    w.checked_call(inner, i, ev.leave.name, w.bind(f"eleave{i}", ev.leave.function), [comp])
+
+
+def _tick(w: LoopWriter, clock: ClockTick) -> str:
+    """The condition that the clock ticks at t_k+1, the end of macro step k (integers)."""
+    if clock.shift == 0:
+        return f"(k + 1) % {clock.period} == 0"
+    return w.all_of(f"k + 1 >= {clock.shift}", f"(k + 1 - {clock.shift}) % {clock.period} == 0")
+
+
+def _clocks(w: LoopWriter, inst: InstancePlan, comp: str, indent: int, ticks: list[str],
+            inputs: bool) -> None:
+    """In Event Mode at the end of the step: each input clock that ticks set active (before
+    the updates), or each output clock that ticks got (after them)."""
+    i = inst.index
+    for j, (clock, tick) in enumerate(zip(inst.slave.ticks, ticks, strict=True)):
+        if clock.is_input != inputs:
+            continue
+        when = w.when(indent, tick)
+        w.checked_call(when, i, clock.call.name, w.bind(f"clk{i}_{j}", clock.call.function),
+                       [comp, w.bind(f"cvr{i}_{j}", clock.vrs), w.bind(f"cn{i}_{j}", clock.n),
+                        w.bind(f"cv{i}_{j}", clock.values)])
 
 
 def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
     i = inst.index
     comp = w.bind(f"c{i}", inst.slave.component)
     for j, call in enumerate(inst.gets):
+        n = w.bind(f"gn{i}_{j}", call.n)
+        values = n if call.values is None else w.bind(f"gv{i}_{j}", call.values)
         w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
-                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), w.bind(f"gn{i}_{j}", call.n),
-                        w.bind(f"gp{i}_{j}", call.pointer)])
+                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), n,
+                        w.bind(f"gp{i}_{j}", call.pointer), *([values] if call.counted else [])])
+        if call.scratch is not None:   # values of a narrower C type: into the output bus
+            scratch = w.bind(f"gb{i}_{j}", call.scratch)
+            for pos in range((call.values or call.n).value):
+                w.copy(indent, w.output(call.kind, call.lo + pos), f"{scratch}[{pos}]")
 
 
 def _at_step_start(w: LoopWriter, inst: InstancePlan, indent: int, *parts: Part) -> None:

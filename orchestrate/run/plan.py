@@ -1,12 +1,14 @@
-"""What a run prepares before its first step: the value buses, one prepared get and set
-per FMU and type, the stimulus slots, the recorder; and the FMI initialisation sequence.
+"""What a run prepares before its first step: the parameters and start values (overrides
+applied), the instances reset, the value buses, one prepared get and set per FMU and type,
+the stimulus slots, the recorder. (The FMI calls of a run, the initialisation first, are the
+loop stage's: orchestrate.run.loop.sequence.)
 
 Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
 
 * output bus (Real: float64, Integer/Boolean: int32): slot 0 of the Real bus is the time,
-  then each instance's region that its fmi2Get<T> fills in one call (connection sources and
+  then each instance's region that its get of type T fills in one call (connection sources and
   recorded variables), then one slot per stimulus;
-* input bus: each instance's region that its fmi2Set<T> sends in one call (inputs set by the
+* input bus: each instance's region that its set of type T sends in one call (inputs set by the
   master), gathered from the output bus (connection sources and stimulus slots alike).
 
 Per kind the output bus and the input bus are the two halves of one array (the recorder's
@@ -17,14 +19,16 @@ ctypes views of the buses through which the step loop copies single values (algo
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.fmi.fmu_io import C_TRUE, RawFunction, Slave, Variable
-from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure
+from orchestrate.fmi.description import Variable
+from orchestrate.fmi.instance import Instance, RawFunction
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, FmuFailure
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
 from orchestrate.run.staging import Stimuli
@@ -32,14 +36,22 @@ from orchestrate.run.system import Connection, Instances, StimulusDef, System, V
 from orchestrate.scenario.schema import ScalarValue
 
 TYPES = (REAL, INTEGER, BOOLEAN)
+GROUPS = (REAL, "Float32", INTEGER, "Int8", "UInt8", "Int16", "UInt16", "Enumeration",
+          BOOLEAN)
+"""One get and one set per instance and group: a type, or the FMI 3.0 type of a narrower
+Real or Integer (Variable.fmi_type); FMI 2.0 has the first, third and last only."""
+
+
+def _group(var: Variable) -> str:
+    return var.fmi_type or var.type
 CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
 
 
 class SetCall(NamedTuple):
-    """One prepared fmi2Set<T> of an instance: the values it sends sit in the input bus
+    """One prepared set of type T of an instance: the values it sends sit in the input bus
     at slots lo, lo+1, ...; each is gathered from an output-bus slot (`sources`)."""
 
-    name: str                            # "fmi2SetReal", ...
+    name: str                            # its C name (from the version module)
     function: RawFunction
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
@@ -49,27 +61,40 @@ class SetCall(NamedTuple):
     sources: tuple[int, ...]
     source_index: NDArray[np.intp]       # the sources as an index array ...
     target: NDArray[np.generic]          # ... for output_bus.take(source_index, None, target)
+    counted: bool = False                # the call also takes the value count (FMI 3.0)
+    scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call sends (FMI 3.0)
+    values: ctypes.c_size_t | None = None   # with arrays: the values, more than the vrs
 
 
 class GetCall(NamedTuple):
-    """One prepared fmi2Get<T> of an instance, into its region of the output bus."""
+    """One prepared get of type T of an instance, into its region of the output bus."""
 
-    name: str                            # "fmi2GetReal", ...
+    name: str                            # its C name (from the version module)
     function: RawFunction
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
     pointer: ctypes.c_void_p
+    counted: bool = False                # the call also takes the value count (FMI 3.0)
+    scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call fills (FMI 3.0)
+    values: ctypes.c_size_t | None = None   # with arrays: the values, more than the vrs
+    kind: str = "real"                   # bus kind
+    lo: int = 0                          # its region of the output bus starts here ...
+    target: NDArray[np.generic] | None = None   # ... and is this view (with a scratch)
+
+    def args(self, component: ctypes.c_void_p) -> tuple[object, ...]:
+        return ((component, self.vrs, self.n, self.pointer, self.values or self.n)
+                if self.counted else (component, self.vrs, self.n, self.pointer))
 
 
 def _bus(kind: str) -> str:
-    return "real" if kind == REAL else "int"
+    return "real" if kind in (REAL, "Float32") else "int"
 
 
 @dataclass
 class InstancePlan:
     index: int
     name: str
-    slave: Slave
+    slave: Instance
     sets: tuple[SetCall, ...]
     gets: tuple[GetCall, ...]
     multiple: int
@@ -80,21 +105,26 @@ class InstancePlan:
         self.slave.check(name, status, t)
 
     def do_step(self, t: float, h: float) -> None:
-        """fmi2DoStep(t, h) outside the step loop (a retried step)."""
-        self.check("fmi2DoStep", self.slave.raw.do_step(
-            self.slave.component, ctypes.c_double(t), ctypes.c_double(h), C_TRUE), t)
+        """The step t -> t + h outside the step loop (a retried step)."""
+        self.slave.step(t, h)
 
     def set_inputs(self, buses: dict[tuple[str, str], NDArray[np.generic]], t: float) -> None:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
         for call in self.sets:
             buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
-            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
-                                                call.pointer), t)
+            if call.scratch is not None:   # as the step loop does (algorithms._sets)
+                for pos, value in enumerate(call.target.tolist()):
+                    call.scratch[pos] = value
+                call.target[:] = list(call.scratch)
+            self.check(call.name, call.function(
+                self.slave.component, call.vrs, call.n, call.pointer,
+                *((call.values or call.n,) if call.counted else ())), t)
 
     def get_outputs(self, t: float) -> None:
         for call in self.gets:
-            self.check(call.name, call.function(self.slave.component, call.vrs, call.n,
-                                                call.pointer), t)
+            self.check(call.name, call.function(*call.args(self.slave.component)), t)
+            if call.scratch is not None and call.target is not None:
+                call.target[:] = list(call.scratch)
 
 
 @dataclass
@@ -106,6 +136,7 @@ class Plan:
     c_buses: dict[tuple[str, str], CBus]   # ctypes views of the same buses
     stimuli: Stimuli
     recorder: Recorder
+    values: dict[str, list[tuple[Variable, ScalarValue]]] = field(default_factory=dict)
     t: ctypes.c_double = field(default_factory=ctypes.c_double)
 
     def failure(self, exc: StepFailed) -> FmuFailure:
@@ -158,17 +189,22 @@ def _layout(system: System) -> _Layout:
     sources = {c.src for c in system.connections}
     recorded = set(system.record)
     for name, inst in system.instances.items():
-        lay.gets[name] = {t: [] for t in TYPES}
-        lay.sets[name] = {t: [] for t in TYPES}
+        lay.gets[name] = {t: [] for t in GROUPS}
+        lay.sets[name] = {t: [] for t in GROUPS}
+        # an array is got as a whole (FMI 3.0: one value reference, all its elements)
+        wanted_arrays = {v.array for v in inst.model.variables.values()
+                         if v.array is not None and (VarRef(name, v.name) in sources
+                                                     or VarRef(name, v.name) in recorded)}
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
-            if var.type == STRING:
+            if not inst.model.moves(var):
                 continue
             if ref in system.inputs_set:
-                lay.sets[name][var.type].append(var)
-            elif ref in sources or ref in recorded:
-                lay.gets[name][var.type].append(var)
-        for kind in TYPES:
+                lay.sets[name][_group(var)].append(var)
+            elif ref in sources or ref in recorded or (var.array is not None
+                                                       and var.array in wanted_arrays):
+                lay.gets[name][_group(var)].append(var)
+        for kind in GROUPS:
             for var in lay.gets[name][kind]:
                 lay.take_out(VarRef(name, var.name), kind)
             for var in lay.sets[name][kind]:
@@ -186,10 +222,31 @@ def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
     return lay.out_slot[driver.src]
 
 
-def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
+def _scratch(slave: Instance, kind: str, n: int) -> ctypes.Array[ctypes.c_bool] | None:
+    """The C array a get or set of group kind goes through when its C values are not the
+    bus's (FMI 3.0 Boolean, Float32, Int8 ...); None when the call uses the bus itself."""
+    ctype = slave.version.scratch_types.get(kind)
+    return None if ctype is None else (ctype * n)()
+
+
+def _address(array: ctypes.Array[ctypes.c_bool]) -> ctypes.c_void_p:
+    return ctypes.c_void_p(ctypes.addressof(array))
+
+
+def _vrs(variables: list[Variable]) -> list[int]:
+    """The value references of a call: each array's once (its elements follow each other,
+    in order, all of them)."""
+    out: list[int] = []
+    for var in variables:
+        if var.array is None or var.element == 0:
+            out.append(var.vr)
+    return out
+
+
+def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
     calls: list[SetCall] = []
-    for kind in TYPES:
+    for kind in GROUPS:
         variables = lay.sets[name][kind]
         if not variables:
             continue
@@ -197,27 +254,39 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Slave,
         lo = lay.in_slot[refs[0]]
         bus_in = buses[(POST, _bus(kind))]
         sources = tuple(_source_slot(system, lay, r) for r in refs)
+        raw = slave.raw.set[kind]
+        scratch = _scratch(slave, kind, len(refs))
+        vrs = _vrs(variables)
         calls.append(SetCall(
-            name=f"fmi2Set{kind}", function=slave.raw.set[kind],
-            vrs=(ctypes.c_uint * len(refs))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(refs)), pointer=_pointer(bus_in, lo), kind=_bus(kind),
-            lo=lo, sources=sources, source_index=np.array(sources, dtype=np.intp),
-            target=bus_in[lo:lo + len(refs)]))
+            name=raw.name, function=raw.function,
+            vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
+            values=None if len(vrs) == len(refs) else ctypes.c_size_t(len(refs)),
+            pointer=_pointer(bus_in, lo) if scratch is None else _address(scratch),
+            kind=_bus(kind), lo=lo, sources=sources,
+            source_index=np.array(sources, dtype=np.intp), target=bus_in[lo:lo + len(refs)],
+            counted=slave.version.values_counted, scratch=scratch))
     return tuple(calls)
 
 
-def _get_calls(lay: _Layout, name: str, slave: Slave,
+def _get_calls(lay: _Layout, name: str, slave: Instance,
                buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[GetCall, ...]:
     calls: list[GetCall] = []
-    for kind in TYPES:
+    for kind in GROUPS:
         variables = lay.gets[name][kind]
         if not variables:
             continue
         lo = lay.out_slot[VarRef(name, variables[0].name)]
+        raw = slave.raw.get[kind]
+        scratch = _scratch(slave, kind, len(variables))
+        vrs = _vrs(variables)
         calls.append(GetCall(
-            name=f"fmi2Get{kind}", function=slave.raw.get[kind],
-            vrs=(ctypes.c_uint * len(variables))(*(v.vr for v in variables)),
-            n=ctypes.c_size_t(len(variables)), pointer=_pointer(buses[(PRE, _bus(kind))], lo)))
+            name=raw.name, function=raw.function,
+            vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
+            values=None if len(vrs) == len(variables) else ctypes.c_size_t(len(variables)),
+            pointer=(_pointer(buses[(PRE, _bus(kind))], lo) if scratch is None
+                     else _address(scratch)),
+            counted=slave.version.values_counted, scratch=scratch, kind=_bus(kind), lo=lo,
+            target=buses[(PRE, _bus(kind))][lo:lo + len(variables)]))
     return tuple(calls)
 
 
@@ -278,9 +347,16 @@ def _stimuli(system: System, lay: _Layout,
                           for kind, stims in by_kind.items()})
 
 
-def build_plan(system: System, live: Instances) -> Plan:
-    """The buses (holding the start values), the prepared calls of every instance, the
-    stimuli and the recorder of one run."""
+def build_plan(system: System, live: Instances,
+               overrides: Mapping[str, ScalarValue] | None = None) -> Plan:
+    """Everything one run prepares: the parameters and start values with overrides
+    ({'inst.var': value}, checked: UserError) applied, the instances back in the instantiated
+    state (reset when they ran before; their Warning counts cleared), the buses (holding the
+    start values), the prepared calls of every instance, the stimuli and the recorder."""
+    values = system.with_values(overrides or {})
+    live.prepare_run()
+    for slave in live.slaves.values():
+        slave.warnings.clear()
     lay = _layout(system)
     whole, buses, c_buses = _buses({
         "real": (lay.out_size["real"], max(lay.in_size["real"], 1)),
@@ -295,6 +371,8 @@ def build_plan(system: System, live: Instances) -> Plan:
     for index, (name, inst) in enumerate(system.instances.items()):
         slave = live.slaves[name]
         n = inst.step_multiple
+        if inst.model.clocks:
+            slave.schedule_clocks(system.step)
         plans[name] = InstancePlan(
             index=index, name=name, slave=slave,
             sets=_set_calls(system, lay, name, slave, buses),
@@ -305,28 +383,7 @@ def build_plan(system: System, live: Instances) -> Plan:
                         every=system.record_every, whole=whole)
     return Plan(system=system, instances=list(plans.values()),
                 order=[plans[n] for n in system.order], buses=buses, c_buses=c_buses,
-                stimuli=_stimuli(system, lay, buses), recorder=recorder)
-
-
-def initialize(plan: Plan, values: dict[str, list[tuple[Variable, ScalarValue]]]) -> None:
-    """FMI 2.0 initialisation of every instance: set up the experiment, set parameters and
-    start values, initialisation mode, one pass in Gauss-Seidel order setting inputs
-    (connections and stimuli at the start time) and getting outputs, exit, outputs again."""
-    system = plan.system
-    t0 = system.start
-    for inst in plan.instances:
-        inst.slave.setup(system.tolerance, t0, system.stop)
-        inst.slave.set_values(values[inst.name], t0)
-    for inst in plan.instances:
-        inst.slave.enter_initialization(t0)
-    plan.stimuli.set_at(t0)
-    for inst in plan.order:
-        inst.set_inputs(plan.buses, t0)
-        inst.get_outputs(t0)
-    for inst in plan.instances:
-        inst.slave.exit_initialization(t0)
-    for inst in plan.order:
-        inst.get_outputs(t0)
+                stimuli=_stimuli(system, lay, buses), recorder=recorder, values=values)
 
 
 def result_columns(system: System) -> list[Column]:

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from orchestrate.errors import Location, UserError, close_matches
-from orchestrate.fmi.fmu_io import FmuModel, Variable
+from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.scenario.source import parse_yaml, read_input_file
 
 

@@ -5,7 +5,8 @@ that the emitters (algorithms.py, staging.py, recorder.py) write C through it un
 What the emitters bind becomes part of the source only when it is structure (the value
 count of a call); everything a run has of its own becomes an argument of the generated
 function: components, value-reference arrays and pointers into the buses and the recorder's
-rows (``ptr``), the FMUs' fmi2 functions (``fn``), step sizes (``dp``) and macro-step
+rows (``ptr``), the FMUs' functions (``fn``; their C names and function-pointer types come
+from the instance's version module, ``Instance.version``), step sizes (``dp``) and macro-step
 indices (``ip``). So one source, and one compiled library, serves every run of a system.
 
 Names in the generated code: ``k`` the macro-step index, ``j`` its position in the chunk,
@@ -26,12 +27,11 @@ from orchestrate.fmi.names import FAILED_ABOVE
 from orchestrate.run.plan import Plan
 from orchestrate.run.recorder import PRE
 
-# the C type of each FMI function the loop calls (fmi2Functions.h, spelt with plain types)
-FUNCTION_TYPES = {"fmi2SetReal": "SetReal", "fmi2SetInteger": "SetInt",
-                  "fmi2SetBoolean": "SetInt", "fmi2GetReal": "GetReal",
-                  "fmi2GetInteger": "GetInt", "fmi2GetBoolean": "GetInt",
-                  "fmi2DoStep": "DoStep"}
 _BUS = {"real": "real", "int": "ints"}
+_SCRATCH = {ctypes.c_bool: "_Bool", ctypes.c_float: "float", ctypes.c_int8: "signed char",
+            ctypes.c_uint8: "unsigned char", ctypes.c_int16: "short",
+            ctypes.c_uint16: "unsigned short",
+            ctypes.c_int64: "long long"}   # the C element type of a call's array
 
 
 def _address(value: object) -> int:
@@ -51,6 +51,7 @@ class Arguments:
     sites: list[tuple[int, str]] = field(default_factory=list)   # FAIL(n): (instance, call)
     names: dict[str, str] = field(default_factory=dict)    # bound name -> C expression
     declared: set[str] = field(default_factory=set)        # functions declared
+    typedefs: dict[str, str] = field(default_factory=dict)  # function-pointer types used
     objects: dict[str, object] = field(default_factory=dict)
     keep: list[object] = field(default_factory=list)       # alive while the loop is
 
@@ -106,6 +107,11 @@ class CLoopWriter:
                          f"(const unsigned int *)ptr[{len(args.pointers)}];")
             args.pointers.append(ctypes.addressof(value))
             expr = name
+        elif isinstance(value, ctypes.Array) and value._type_ in _SCRATCH:  # a call's values
+            c_type = _SCRATCH[value._type_]
+            args.declare(f"{c_type} *const {name} = ({c_type} *)ptr[{len(args.pointers)}];")
+            args.pointers.append(ctypes.addressof(value))
+            expr = name
         elif isinstance(value, ctypes.c_void_p):        # a component, a pointer into a bus
             args.declare(f"void *const {name} = ptr[{len(args.pointers)}];")
             args.pointers.append(value.value or 0)
@@ -143,14 +149,61 @@ class CLoopWriter:
         Counter after the chunk)."""
         a = self.args
         if function not in a.declared:
+            version = self.plan.instances[index].slave.version
+            c_type = version.c_types[name]
+            a.typedefs.setdefault(c_type, version.c_typedefs[c_type])
             a.declared.add(function)
-            a.declare(f"const {FUNCTION_TYPES[name]} {function} = "
-                      f"({FUNCTION_TYPES[name]})fn[{len(a.functions)}];")
+            a.declare(f"const {c_type} {function} = ({c_type})fn[{len(a.functions)}];")
             a.functions.append(_address(a.objects[function]))
         site = len(a.sites)
         self.add(indent, f"s = {function}({', '.join(args)});")
         self.add(indent, f"if (s) {{ if (s > {int(FAILED_ABOVE)}) FAIL({site}); warn[{site}]++; }}")
         a.sites.append((index, name))
+
+    def stop_if(self, indent: int, index: int, name: str, flag_name: str, flag: object,
+                status: int) -> None:
+        """Stop the loop as a call of instance `index` that returned `status` when the
+        C bool `flag` (a ctypes.c_bool the FMU set through a step argument) is true."""
+        a = self.args
+        if flag_name not in a.names:
+            a.objects[flag_name] = flag
+            a.keep.append(flag)
+            a.declare(f"const _Bool *const {flag_name} = (const _Bool *)ptr[{len(a.pointers)}];")
+            a.pointers.append(ctypes.addressof(flag))  # type: ignore[arg-type]
+            a.names[flag_name] = flag_name
+        site = len(a.sites)
+        self.add(indent, f"if (*{flag_name}) {{ s = {status}; FAIL({site}); }}")
+        a.sites.append((index, name))
+
+    def value(self, name: str, obj: object) -> str:
+        """The value of a ctypes scalar (c_bool, c_double) the FMU writes through a pointer
+        argument, as an expression."""
+        a = self.args
+        if name not in a.names:
+            c_type = "_Bool" if isinstance(obj, ctypes.c_bool) else "double"
+            a.objects[name] = obj
+            a.keep.append(obj)
+            a.declare(f"const {c_type} *const {name} = (const {c_type} *)ptr[{len(a.pointers)}];")
+            a.pointers.append(ctypes.addressof(obj))  # type: ignore[arg-type]
+            a.names[name] = name
+        return f"(*{name})"
+
+    def repeat(self, indent: int) -> int:
+        """What follows at indent + 1 runs again and again, until ``until_not`` stops it."""
+        self.lines.append((indent, "for (;;) {", True))
+        return indent + 1
+
+    def until_not(self, indent: int, condition: str) -> None:
+        """Inside ``repeat``: leave the repetition when condition is false."""
+        self.add(indent, f"if (!({condition})) break;")
+
+    @staticmethod
+    def all_of(*conditions: str) -> str:
+        return " && ".join(f"({c})" for c in conditions)
+
+    @staticmethod
+    def absolute(x: str) -> str:
+        return f"fabs({x})"
 
     def when(self, indent: int, condition: str) -> int:
         """What follows at indent + 1 runs only when condition holds."""
