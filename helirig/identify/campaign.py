@@ -120,7 +120,7 @@ def one_rig(rig: Rig, build: Path = BUILD,
         folder = Path(tmp)
         printed = figures(run_on_rig(rig, LQG_PRINTED, folder / "printed", build))
         log = logged(run_on_rig(rig, PID_PRINTED, folder / "experiment", build))
-        data = write_data(log, folder / "experiment.csv")
+        data = write_data(log, folder / "experiment.csv", windows)
         results = {}
         for reading in (False, True):
             name = "corrected" if reading else "printed"

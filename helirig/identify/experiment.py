@@ -63,15 +63,20 @@ def log_experiment(rig: Rig, build: Path = BUILD, t_end: float = T_END,
     return closed_loop(rig, theta_ref, phi_reference, t_end, PID, build=build)
 
 
-def write_data(log: Log, path: Path) -> Path:
-    """The log as a data file of orchestrate estimate: time, u1, u2, theta, phi (measured),
-    and the references, each value the shortest repr that reads back to the same double."""
-    columns = log.columns()
+def write_data(log: Log, path: Path,
+               windows: Sequence[tuple[float, float]] = WINDOWS) -> Path:
+    """The part of the log the windows fit as a data file of orchestrate estimate: time, u1,
+    u2 (the voltages sent), theta, phi (measured), each value the shortest repr that reads
+    back to the same double (orchestrate reads input files up to 256 KiB: the whole minute
+    of all columns would not fit)."""
+    columns = {k: v for k, v in log.columns().items() if k in ("time", "u1", "u2", "theta",
+                                                               "phi")}
+    t = columns["time"]
+    keep = (t >= min(a for a, _ in windows) - 1e-9) & (t <= max(b for _, b in windows) + 1e-9)
     path.parent.mkdir(parents=True, exist_ok=True)
     names = list(columns)
     lines = [",".join(names)]
-    lines += [",".join(repr(float(columns[n][i])) for n in names)
-              for i in range(columns["time"].size)]
+    lines += [",".join(repr(float(columns[n][i])) for n in names) for i in np.flatnonzero(keep)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
