@@ -49,6 +49,11 @@ from orchestrate import run_scenario, scenario_from_dict
 SHORT_WINDOWS = ((3.0, 5.5), (15.5, 18.0), (18.0, 20.5))
 
 
+#: further starts of every fit (Latin hypercube over the bounds): rigs far from Table 1 leave
+#: the fit from Table 1 in a valley (docs/identification.md, the campaign's status)
+MULTISTART = 2
+
+
 @dataclass(frozen=True)
 class RigResult:
     """One rig of the campaign: its truth, what was identified, the figures of both LQGs."""
@@ -128,8 +133,8 @@ def one_rig(rig: Rig, build: Path = BUILD,
             scenario.write_text(yaml.safe_dump(plant_scenario(
                 reading, start_guess(log, windows[0][0]), build)))
             file = folder / f"estimate_{name}.yaml"
-            file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder,
-                                                           windows), sort_keys=False))
+            file.write_text(yaml.safe_dump(estimation_file(
+                data, scenario, log, folder, windows, MULTISTART), sort_keys=False))
             results[reading] = run_estimate(file, folder / f"estimate_{name}")
         costs = {r: cost_of(res) for r, res in results.items()}
         reading = choose_reading(results)
