@@ -122,6 +122,18 @@ def run_doc_snippet(name: str, fmus: dict[str, Path], tmp: Path,
     return proc.stdout
 
 
+def scenarios_with_fmus(fmus: dict[str, Path], tmp: Path) -> Path:
+    """A copy of scenarios/ with a build/ beside it holding the freshly built FMUs, so that
+    files naming ../build/*.fmu load as they do after python build_fmu.py; the copy's
+    scenarios/ folder."""
+    folder = tmp / "repo"
+    shutil.copytree(ROOT / "scenarios", folder / "scenarios")
+    (folder / "build").mkdir()
+    for path in fmus.values():
+        shutil.copy(path, folder / "build" / path.name)
+    return folder / "scenarios"
+
+
 def scenario_file(name: str, fmus: dict[str, Path], tmp: Path, **changes: Any) -> Path:
     """example_scenario written to tmp/<name>.yaml."""
     path = tmp / f"{name}.yaml"

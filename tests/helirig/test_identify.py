@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from support import scenarios_with_fmus
 
 from helirig.design import lqg
 from helirig.design.scenario import phi_reference, theta_reference
@@ -55,9 +56,9 @@ def test_the_loop_on_the_reference_model_is_orchestrates_loop_on_the_fmus(
     assert np.max(np.abs(data["sensor.phi_meas"] - log.meas[:, 1])) < 1e-6
 
 
-def test_campaign_rigs_are_the_robustness_campaigns_draws() -> None:
+def test_campaign_rigs_are_the_robustness_campaigns_draws(fmus, tmp_path) -> None:
     rigs = campaign_rigs(count=5)
-    sweep = load_sweep(ROOT / "scenarios" / "sweep_campaign_pid.yaml")
+    sweep = load_sweep(scenarios_with_fmus(fmus, tmp_path) / "sweep_campaign_pid.yaml")
     by_run = {r.index: r.values for r in sweep.runs}
     for i in (0, 3):
         for corrected, offset in ((False, 0), (True, 100)):

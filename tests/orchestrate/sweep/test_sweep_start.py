@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 import yaml
+from support import scenarios_with_fmus
 
 from orchestrate.errors import UserError
 from orchestrate.sweep import load_sweep, run_sweep
@@ -146,10 +147,10 @@ def test_mistakes_in_the_start_are_user_errors_with_the_place(
     assert str(info.value.where).startswith(str(path) + place)
 
 
-def test_the_takeoff_campaign_draws_the_robustness_campaigns_rigs() -> None:
-    root = Path(__file__).resolve().parents[3]
-    takeoff = load_sweep(root / "scenarios" / "sweep_takeoff_lqg.yaml")
-    robustness = load_sweep(root / "scenarios" / "sweep_campaign_lqg.yaml")
+def test_the_takeoff_campaign_draws_the_robustness_campaigns_rigs(fmus, tmp_path) -> None:
+    scenarios = scenarios_with_fmus(fmus, tmp_path)
+    takeoff = load_sweep(scenarios / "sweep_takeoff_lqg.yaml")
+    robustness = load_sweep(scenarios / "sweep_campaign_lqg.yaml")
     assert takeoff.start is not None and takeoff.start.kind == "rest"
     assert len(takeoff.runs) == len(robustness.runs) == 200
     for a, b in zip(takeoff.runs, robustness.runs, strict=True):
