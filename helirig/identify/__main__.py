@@ -1,5 +1,6 @@
 """``python -m helirig.identify [worked] [--out DIR]``: the whole path on the worked example's
-unknown rig; ``python -m helirig.identify campaign [--count N] [--workers N]``: the campaign
+unknown rig; ``python -m helirig.identify campaign [--count N] [--workers N | --scheduler ADDRESS]
+[--out DIR]``: the campaign
 (docs/identification.md). FMUs from build/ (python build_fmu.py)."""
 
 from __future__ import annotations
@@ -57,22 +58,29 @@ def _worked(out: Path, build: Path) -> int:
     return 0
 
 
-def _campaign(count: int, workers: int | None, build: Path) -> int:
-    from helirig.identify.campaign import run_campaign, summary
+def _campaign(count: int, workers: int | None, scheduler: str | None, out: Path,
+              build: Path) -> int:
+    from helirig.identify.campaign import run_campaign
+    from helirig.identify.record import plot, summary
     from helirig.identify.rig import campaign_rigs
 
     t0 = time.time()
-    results = run_campaign(campaign_rigs(count), workers, build=build)
-    print(f"{len(results)} rigs in {time.time() - t0:.0f} s")
+    record = out / "rigs.jsonl"
+    rigs = campaign_rigs(count)     # run i of both readings after another: a campaign
+    rigs = [r for pair in zip(rigs[:count], rigs[count:], strict=True) for r in pair]
+    results = run_campaign(rigs, workers, scheduler, build=build, record=record)
+    print(f"{len(results)} rigs in {time.time() - t0:.0f} s (each rig's result in {record})")
     for r in results:   # every rig: the costs per reading (inf: not converged), what came out
         costs = ", ".join(f"{'corrected' if k else 'printed'} {v:.6g}"
                           for k, v in r.costs.items())
         kept = "-" if r.reading is None else ("corrected" if r.reading else "printed")
-        print(f"  {r.rig.name}: costs {costs}; kept {kept}; identified LQG "
-              f"{'meets' if r.identified_ok else 'misses'}, printed LQG "
+        print(f"  {r.rig.name}: costs {costs} (noise {r.noise_cost:.0f}"
+              f"{', with the further starts' if r.multistart else ''}); kept {kept}; "
+              f"identified LQG {'meets' if r.identified_ok else 'misses'}, printed LQG "
               f"{'meets' if r.printed_ok else 'misses'} every target"
               + (f"; {r.error}" if r.error else ""))
     print("\n".join(summary(results)))
+    print(f"wrote {plot(results, out / 'campaign.png')}")
     return 0
 
 
@@ -87,11 +95,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     campaign.add_argument("--count", type=int, default=100, help="rigs per reading")
     campaign.add_argument("--workers", type=int, default=None,
                           help="local dask workers (default: one per core; 0: no dask)")
+    campaign.add_argument("--scheduler", default=None,
+                          help="the address of a running dask scheduler (instead of a local "
+                               "cluster); its workers must see this checkout and build/")
+    campaign.add_argument("--out", type=Path, default=Path("results/identify_campaign"),
+                          help="where rigs.jsonl (one line per finished rig: a campaign "
+                               "run again continues it) and campaign.png go")
     for p in (worked, campaign):
         p.add_argument("--build", type=Path, default=BUILD, help="the FMUs' folder")
     args = top.parse_args(list(sys.argv[1:] if argv is None else argv))
     if args.command == "campaign":
-        return _campaign(args.count, args.workers, args.build)
+        return _campaign(args.count, args.workers, args.scheduler, args.out, args.build)
     return _worked(getattr(args, "out", Path("results/identify")),
                    getattr(args, "build", BUILD))
 

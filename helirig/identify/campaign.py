@@ -10,9 +10,10 @@ the sensors' noise, and costs 100 times more."""
 
 from __future__ import annotations
 
+import math
 import tempfile
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,16 +23,16 @@ import yaml
 from helirig import ROOT
 from helirig.design.closed_loop_figures import figures
 from helirig.identify.experiment import (
+    SIGMA,
     T_END,
-    WINDOWS,
     estimation_file,
     plant_scenario,
     start_guess,
     write_data,
 )
 from helirig.identify.loop import BUILD, Log
+from helirig.identify.record import RigResult, append_record, read_record
 from helirig.identify.rig import UNCERTAIN, Rig
-from helirig.identify.targets import meets_all
 from helirig.identify.worked import (
     LQG_PRINTED,
     LQG_TAKEOFF,
@@ -44,35 +45,20 @@ from helirig.identify.worked import (
 )
 from orchestrate import run_scenario, scenario_from_dict
 
-#: the short version's record (CI): one window level (theta = 0, the phi step) and two at
-#: theta = -0.5 rad after the first theta step, where the readings' lever arms differ
+#: the campaign's record: four windows of 2.5 s after the take-off (the phi step at 5 s, the
+#: theta step to -0.5 rad at 15 s and after it, where the readings' lever arms differ), half
+#: the worked example's eight: every parameter still to well under 1 % (docs/identification.md)
+CAMPAIGN_WINDOWS = ((3.0, 5.5), (13.0, 15.5), (15.5, 18.0), (18.0, 20.5))
+#: the short version's record (CI)
 SHORT_WINDOWS = ((3.0, 5.5), (15.5, 18.0), (18.0, 20.5))
 
-
-#: further starts of every fit (Latin hypercube over the bounds): rigs far from Table 1 leave
-#: the fit from Table 1 in a valley (docs/identification.md, the campaign's status)
+#: further starts (Latin hypercube over the bounds) when no reading's fit from Table 1 ends
+#: at the noise's level (NOISE_LEVEL): the growing horizon over 0.5 s, 1 s and 2.5 s takes
+#: the fit from Table 1 to the optimum on the rigs tried; the second try is the fallback
 MULTISTART = 2
-
-
-@dataclass(frozen=True)
-class RigResult:
-    """One rig of the campaign: its truth, what was identified, the figures of both LQGs."""
-
-    rig: Rig
-    reading: bool | None                    # the reading kept (None: no estimate converged)
-    estimates: dict[str, float]
-    costs: dict[bool, float]
-    identified: dict[str, float]            # figures of the identified LQG
-    printed: dict[str, float]               # figures of the printed-model LQG
-    error: str = ""
-
-    @property
-    def identified_ok(self) -> bool:
-        return not self.error and meets_all(self.identified)
-
-    @property
-    def printed_ok(self) -> bool:
-        return meets_all(self.printed)
+#: a fit is at the noise's level when its cost (half the sum of squared weighted residuals)
+#: is under N / 2 + NOISE_LEVEL standard deviations of it, sqrt(2 N) / 2, for N residuals
+NOISE_LEVEL = 6.0
 
 
 def rig_scenario(rig: Rig, controller: dict[str, Any], out: Path, build: Path = BUILD,
@@ -118,67 +104,87 @@ def logged(data: np.ndarray) -> Log:
                np.zeros(t.size, dtype=np.int64))
 
 
+def at_noise_level(cost: float, residuals: int) -> bool:
+    """Whether a fit's cost is what the noise alone gives (NOISE_LEVEL standard deviations)."""
+    return cost < residuals / 2 + NOISE_LEVEL * math.sqrt(2 * residuals) / 2
+
+
+def _fit_both(folder: Path, log: Log, data: Path, windows: Sequence[tuple[float, float]],
+              build: Path, multistart: int) -> dict[bool, dict[str, Any]]:
+    results = {}
+    for reading in (False, True):
+        name = "corrected" if reading else "printed"
+        scenario = folder / f"plant_{name}{multistart}.yaml"
+        scenario.write_text(yaml.safe_dump(plant_scenario(
+            reading, start_guess(log, windows[0][0]), build)))
+        file = folder / f"estimate_{name}{multistart}.yaml"
+        file.write_text(yaml.safe_dump(estimation_file(
+            data, scenario, log, folder, windows, multistart), sort_keys=False))
+        results[reading] = run_estimate(file, folder / f"estimate_{name}{multistart}")
+    return results
+
+
 def one_rig(rig: Rig, build: Path = BUILD,
-            windows: Sequence[tuple[float, float]] = WINDOWS) -> RigResult:
-    """Everything for one rig, in a temporary folder (a dask task)."""
+            windows: Sequence[tuple[float, float]] = CAMPAIGN_WINDOWS) -> RigResult:
+    """Everything for one rig, in a temporary folder (a dask task): both readings fitted
+    from Table 1; when neither ends at the noise's level, both again with MULTISTART
+    further starts; the lower converged cost's reading kept."""
+    began = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix=f"identify-{rig.name}-") as tmp:
         folder = Path(tmp)
         printed = figures(run_on_rig(rig, LQG_PRINTED, folder / "printed", build))
         log = logged(run_on_rig(rig, PID_PRINTED, folder / "experiment", build))
         data = write_data(log, folder / "experiment.csv", windows)
-        results = {}
-        for reading in (False, True):
-            name = "corrected" if reading else "printed"
-            scenario = folder / f"plant_{name}.yaml"
-            scenario.write_text(yaml.safe_dump(plant_scenario(
-                reading, start_guess(log, windows[0][0]), build)))
-            file = folder / f"estimate_{name}.yaml"
-            file.write_text(yaml.safe_dump(estimation_file(
-                data, scenario, log, folder, windows, MULTISTART), sort_keys=False))
-            results[reading] = run_estimate(file, folder / f"estimate_{name}")
-        costs = {r: cost_of(res) for r, res in results.items()}
+        residuals = len(SIGMA) * sum(int(np.count_nonzero((log.t >= a - 1e-9)
+                                                          & (log.t <= b + 1e-9)))
+                                     for a, b in windows)
+        results = _fit_both(folder, log, data, windows, build, 0)
         reading = choose_reading(results)
+        fallback = reading is None or not at_noise_level(cost_of(results[reading]), residuals)
+        if fallback:
+            results = _fit_both(folder, log, data, windows, build, MULTISTART)
+            reading = choose_reading(results)
+        costs = {r: cost_of(res) for r, res in results.items()}
+        common = {"noise_cost": residuals / 2, "multistart": fallback}
         if reading is None:
-            return RigResult(rig, None, {}, costs, {}, printed, "no estimate converged")
+            return RigResult(rig, None, {}, costs, {}, printed, "no estimate converged",
+                             seconds=time.perf_counter() - began, **common)
         values = identified_values(results, reading)
         parameters = folder / "parameters.yaml"
         parameters.write_text(yaml.safe_dump({"parameters": values}))
         design = redesign(parameters, folder / "lqg.yaml", build / "Helicopter.fmu")
         identified = figures(run_on_rig(rig, {**design, **LQG_TAKEOFF}, folder / "id", build))
         estimates = {k: float(v) for k, v in values.items() if k != "corrected"}
-        return RigResult(rig, reading, estimates, costs, identified, printed)
+        return RigResult(rig, reading, estimates, costs, identified, printed,
+                         seconds=time.perf_counter() - began, **common)
 
 
 def run_campaign(rigs: list[Rig], workers: int | None = None, scheduler: str | None = None,
-                 build: Path = BUILD, windows: Sequence[tuple[float, float]] = WINDOWS
-                 ) -> list[RigResult]:
+                 build: Path = BUILD,
+                 windows: Sequence[tuple[float, float]] = CAMPAIGN_WINDOWS,
+                 record: Path | None = None) -> list[RigResult]:
     """one_rig for every rig on dask (workers local processes, or the scheduler's cluster);
-    workers = 0: in this process."""
+    workers = 0: in this process. With record (a JSON-lines file) every rig's result is
+    appended as it finishes, and the rigs already in it are not run again."""
+    done = {r.rig.name: r for r in read_record(record, rigs)} if record else {}
+    todo = [r for r in rigs if r.name not in done]
+    out = [done[r.name] for r in rigs if r.name in done]
+
+    def keep(result: RigResult) -> None:
+        out.append(result)
+        if record is not None:
+            append_record(record, result)
     if workers == 0:
-        return [one_rig(r, build, windows) for r in rigs]
-    from orchestrate.sweep.execute import dask_client
+        for r in todo:
+            keep(one_rig(r, build, windows))
+    elif todo:
+        from distributed import as_completed
 
-    with dask_client(workers, scheduler) as client:
-        futures = client.map(one_rig, rigs, build=build, windows=windows, pure=False)
-        results: list[RigResult] = client.gather(futures)
-    return results
+        from orchestrate.sweep.execute import dask_client
 
-
-def summary(results: list[RigResult]) -> list[str]:
-    """The campaign table: per reading the fraction of rigs on which each LQG meets every
-    target, and the reading identified correctly."""
-    lines = ["| reading | rigs | LQG, printed model: every target | LQG, identified model: "
-             "every target | reading identified | failed |", "|---|---|---|---|---|---|"]
-    for reading in (False, True):
-        group = [r for r in results if r.rig.plant.corrected is reading]
-        if not group:
-            continue
-        n = len(group)
-        printed = sum(r.printed_ok for r in group)
-        ident = sum(r.identified_ok for r in group)
-        right = sum(r.reading is reading for r in group)
-        failed = sum(bool(r.error) for r in group)
-        lines.append(f"| {'corrected' if reading else 'printed'} | {n} | "
-                     f"{100 * printed / n:.0f} % | {100 * ident / n:.0f} % | "
-                     f"{right} of {n} | {failed} |")
-    return lines
+        with dask_client(workers, scheduler) as client:
+            futures = client.map(one_rig, todo, build=build, windows=windows, pure=False)
+            for future in as_completed(futures):
+                keep(future.result())
+    order = {r.name: i for i, r in enumerate(rigs)}
+    return sorted(out, key=lambda r: order[r.rig.name])

@@ -10,7 +10,8 @@ Growing horizon (``method.horizon: growing``, the default): a single-shooting si
 that starts far from the data drifts away from them (the azimuth integrates every error), and
 the cost becomes a maze of small steps. So each start is first fitted to the data's first
 2.5 s, then 5 s, 10 s, ... (windows up to half the longest experiment), each fit starting
-from the last, and finally to all the data; only the last fit's result counts.
+from the last, and finally to all the data; only the last fit's result counts. Experiments
+shorter than 5 s start from a fifth of the longest (windows of 2.5 s: 0.5 s, 1 s, all).
 """
 
 from __future__ import annotations
@@ -187,15 +188,22 @@ def fit_start(objective: Objective, theta0: FloatArray, max_iterations: int) -> 
 
 
 HORIZON = 2.5     # seconds: the first window of the growing horizon
+#: experiments too short for HORIZON to grow (under 2 * HORIZON) begin at a fifth of the longest
+SHORT = 5
 
 
 def windows(problem: Problem) -> list[float]:
     """The growing horizon's windows (seconds from each experiment's start); the last is
-    all the data (inf)."""
-    if problem.spec.method.horizon != "growing" or problem.spec.method.shooting == "multiple":
+    all the data (inf). The first is method.horizon_start, else 2.5 s; when the longest
+    experiment is under 5 s (2.5 s could not grow) a fifth of it: short windows cut from an
+    unstable system's record (over 2.5 s the helicopter's arm multiplies an initial error
+    4400-fold) are fitted over 0.5 s, 1 s, then all."""
+    method = problem.spec.method
+    if method.horizon != "growing" or method.shooting == "multiple":
         return [math.inf]
     longest = max(float(e.times[-1] - e.times[0]) for e in problem.fitted)
-    out, w = [], HORIZON
+    first = method.horizon_start or (HORIZON if longest >= 2 * HORIZON else longest / SHORT)
+    out, w = [], first
     while w <= longest / 2:
         out.append(w)
         w *= 2

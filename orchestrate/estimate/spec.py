@@ -58,6 +58,9 @@ class Method(Strict):
     horizon: Literal["growing", "full"] = Field(
         "growing", description="growing: fit the first 2.5 s, 5 s, ... of the data before "
                                "all of it (each from the last); full: all at once")
+    horizon_start: float | None = Field(
+        None, gt=0, description="growing: the first window in seconds (default 2.5, or a "
+                                "fifth of the longest experiment when that is shorter)")
     jacobian: Literal["auto", "sensitivities", "finite-differences"] = Field(
         "auto", description="auto: sensitivities for a Model Exchange FMU, else finite "
                             "differences of whole Co-Simulation runs")

@@ -5,6 +5,7 @@ validation experiments."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -315,3 +316,22 @@ def test_points_the_fmu_rejects_are_data_not_crashes(fmus: dict[str, Path],
     assert first.theta is None and "cannot be simulated" in first.message
     assert outcome.converged and outcome.stats is not None
     assert abs(outcome.stats.estimates[0].value / 0.0330 - 1) < 0.01
+
+
+def test_the_growing_horizon_starts_short_on_short_experiments() -> None:
+    """Windows of 2.5 s (too short for 2.5 s to grow) are fitted over 0.5 s, 1 s, then all;
+    20 s of data over 2.5 s, 5 s, 10 s, then all; horizon_start sets the first window."""
+    from types import SimpleNamespace
+
+    from orchestrate.estimate.fit import windows
+    from orchestrate.estimate.spec import Method
+
+    def problem(length: float, **method: Any) -> Any:
+        times = np.linspace(3.0, 3.0 + length, round(length / 0.01) + 1)
+        return SimpleNamespace(spec=SimpleNamespace(method=Method(**method)),
+                               fitted=[SimpleNamespace(times=times)])
+
+    assert windows(problem(2.5)) == pytest.approx([0.5, 1.0, np.inf])
+    assert windows(problem(20.0)) == [2.5, 5.0, 10.0, np.inf]
+    assert windows(problem(20.0, horizon_start=4.0)) == [4.0, 8.0, np.inf]
+    assert windows(problem(2.5, horizon="full")) == [np.inf]
