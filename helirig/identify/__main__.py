@@ -61,7 +61,7 @@ def _worked(out: Path, build: Path) -> int:
 def _campaign(count: int, workers: int | None, scheduler: str | None, out: Path,
               build: Path) -> int:
     from helirig.identify.campaign import run_campaign
-    from helirig.identify.record import plot, summary
+    from helirig.identify.record import errors, plot, summary
     from helirig.identify.rig import campaign_rigs
 
     t0 = time.time()
@@ -80,6 +80,8 @@ def _campaign(count: int, workers: int | None, scheduler: str | None, out: Path,
               f"{'meets' if r.printed_ok else 'misses'} every target"
               + (f"; {r.error}" if r.error else ""))
     print("\n".join(summary(results)))
+    print()
+    print("\n".join(errors(results)))
     print(f"wrote {plot(results, out / 'campaign.png')}")
     return 0
 

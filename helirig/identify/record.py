@@ -96,11 +96,14 @@ def read_record(path: Path, rigs: Sequence[Rig]) -> list[RigResult]:
     return out
 
 
-def summary(results: list[RigResult]) -> list[str]:
-    """The campaign table: per reading the fraction of rigs on which each LQG meets every
-    target, and the reading identified correctly."""
+def summary(results: Sequence[RigResult]) -> list[str]:
+    """The campaign table: per reading the share of rigs on which each LQG meets every
+    target, the medians of their coupling (the φ disturbance), how often the reading was
+    identified, the further starts needed, the failures."""
+    key = "phi disturbance [mrad]"
     lines = ["| reading | rigs | LQG, printed model: every target | LQG, identified model: "
-             "every target | reading identified | failed |", "|---|---|---|---|---|---|"]
+             "every target | coupling median, printed / identified [mrad] | reading "
+             "identified | further starts | failed |", "|---|---|---|---|---|---|---|---|"]
     for reading in (False, True):
         group = [r for r in results if r.rig.plant.corrected is reading]
         if not group:
@@ -110,10 +113,33 @@ def summary(results: list[RigResult]) -> list[str]:
         ident = sum(r.identified_ok for r in group)
         right = sum(r.reading is reading for r in group)
         failed = sum(bool(r.error) for r in group)
+        medians = [_median([r.printed.get(key, math.nan) for r in group]),
+                   _median([r.identified.get(key, math.nan) for r in group if not r.error])]
         lines.append(f"| {'corrected' if reading else 'printed'} | {n} | "
                      f"{100 * printed / n:.0f} % | {100 * ident / n:.0f} % | "
-                     f"{right} of {n} | {failed} |")
+                     f"{medians[0]:.3g} / {medians[1]:.3g} | {right} of {n} | "
+                     f"{sum(r.multistart for r in group)} | {failed} |")
     return lines
+
+
+def errors(results: Sequence[RigResult]) -> list[str]:
+    """How far the estimates are from the truth: per parameter the median and the largest
+    relative error over the rigs whose reading was identified."""
+    right = [r for r in results if r.reading is r.rig.plant.corrected and r.estimates]
+    lines = ["| parameter | median relative error | largest | rigs |", "|---|---|---|---|"]
+    for name in (right[0].estimates if right else {}):
+        e = [abs(r.estimates[name] / r.rig.truth()[name] - 1.0) for r in right]
+        lines.append(f"| {name} | {100 * _median(e):.2g} % | {100 * max(e):.2g} % | "
+                     f"{len(e)} |")
+    return lines
+
+
+def _median(values: Sequence[float]) -> float:
+    finite = sorted(v for v in values if math.isfinite(v))
+    if not finite:
+        return math.nan
+    mid = len(finite) // 2
+    return finite[mid] if len(finite) % 2 else 0.5 * (finite[mid - 1] + finite[mid])
 
 
 def plot(results: Sequence[RigResult], path: Path) -> Path:
