@@ -77,11 +77,13 @@ class EventCalls:
 
 @dataclass(frozen=True)
 class ClockTick:
-    """One time-based periodic clock as the step loop activates it: it ticks at the
-    communication points t_K = start + K * step with K = shift + n * period (n = 0, 1, ...;
-    shift and period in steps). In Event Mode at a tick: ``call`` (set the clock active for
-    an input clock, before the updates; get it for an output clock, after them) with its
-    prepared arguments ``vrs``, ``n``, ``values``."""
+    """One time-based periodic clock as the step loop activates it: it ticks at
+    start + shift_s + n * interval_s (n = 0, 1, ...; a tunable clock from its last tick on
+    with the interval the FMU reports, orchestrate.run.loop.clockloop); when those are
+    communication points t_K = start + K * step, K = shift + n * period (shift and period
+    in steps, the generated step loops'). In Event Mode at a tick: ``call`` (set the clock
+    active for an input clock, before the updates; get it for an output clock, after them)
+    with its prepared arguments ``vrs``, ``n``, ``values``."""
 
     name: str
     is_input: bool
@@ -91,6 +93,14 @@ class ClockTick:
     values: ctypes.Array[ctypes.c_bool]
     shift: int
     period: int
+    interval_s: float = 0.0
+    shift_s: float = 0.0
+    tunable: bool = False
+
+    @property
+    def at_start(self) -> bool:
+        """Does the clock tick at the start time (when the initialisation ends)?"""
+        return self.shift_s <= 1e-9 * self.interval_s
 
     def ticks(self, k: int) -> bool:
         """Does the clock tick at t_k?"""
@@ -152,6 +162,11 @@ class Instance(ABC):
     terminate_flag: ctypes.c_bool | None = None       # set by a step that ends the run
     events: EventCalls | None = None                  # Event Mode after steps (3.0)
     ticks: tuple[ClockTick, ...] = ()                 # clocks activated in Event Mode
+    on_tick: Callable[[Sequence[ClockTick], float], None] | None = None
+    """Sets the clocked inputs of the ticking input clocks (in Event Mode, after they were
+    set active, before the updates); the plan installs it (InstancePlan.set_clocked)."""
+    intervals: dict[str, float]
+    """Tunable clock -> its interval as the FMU last reported it (fmi3GetIntervalDecimal)."""
 
     def __init__(self, model: FmuModel, name: str):
         self.model = model
@@ -160,6 +175,7 @@ class Instance(ABC):
         self.env = new_environment(self.log)
         self.state = SlaveState.CREATED
         self.warnings: Counter[str] = Counter()   # function -> calls that returned Warning
+        self.intervals = {}
 
     @abstractmethod
     def call_name(self, function: str) -> str:
@@ -170,6 +186,14 @@ class Instance(ABC):
         (``ticks``); orchestrate.run.checks has made sure that they lie on it."""
         if self.model.clocks:   # pragma: no cover - only versions with clocks have any
             raise NotImplementedError("this FMI version has no clocks")
+
+    def clock_step(self, t: float, h: float, ticking: Sequence[ClockTick]) -> dict[str, float]:
+        """The step t -> t + h of the clock loop: Event Mode after it when the step needs
+        it, it reached the next time event, or clocks tick at t + h (`ticking`: input clocks
+        set active, the on_tick sets, updates, output clocks got); the tunable clocks whose
+        interval the FMU reports changed then -> their new interval. FmuFailure when a call
+        fails (a termination as the step's Discard)."""
+        raise NotImplementedError("this FMI version has no clocks")  # pragma: no cover
 
     def failure(self, function: str, status: int, time: float) -> FmuFailure:
         """The failure of a call that returned status (Discard, Error or Fatal); the

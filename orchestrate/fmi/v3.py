@@ -50,7 +50,7 @@ from fmpy.fmi3 import (
     fmi3LogMessageCallback,
 )
 
-from orchestrate.fmi.description import FmuModel, Variable
+from orchestrate.fmi.description import Clock, FmuModel, Variable
 from orchestrate.fmi.instance import (
     C_TRUE,
     LOG_TARGETS,
@@ -96,6 +96,7 @@ def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
 
 _GET_SET_TYPES, _GET_SET_DEFS = _typedefs()
 EVENT_TIME_TOL = 1e-9     # as orchestrate.run.algorithms.EVENT_TIME_TOL
+_INTERVAL_NOT_YET_KNOWN, _INTERVAL_UNCHANGED, _INTERVAL_CHANGED = 0, 1, 2   # fmi3IntervalQualifier
 MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16", "Enumeration")
 
 VERSION = Version(
@@ -245,8 +246,9 @@ class Slave(Instance):
         return call_name(function)
 
     def schedule_clocks(self, step: float) -> None:
-        """The ticks of the clocks in communication steps (interval and shift rounded to
-        whole steps; orchestrate.run.checks.clock_steps has refused any that are not)."""
+        """The ticks of the clocks: in seconds, and in communication steps (interval and
+        shift rounded to whole steps; the generated step loops use those only for clocks
+        whose ticks lie on the communication points, orchestrate.run.checks)."""
         dll: ctypes.CDLL = self.fmu.dll
         ticks: list[ClockTick] = []
         for clock in self.model.clocks:
@@ -256,7 +258,8 @@ class Slave(Instance):
                 name=clock.name, is_input=is_input, call=_raw(dll, name),
                 vrs=(ctypes.c_uint * 1)(clock.vr), n=ctypes.c_size_t(1),
                 values=(ctypes.c_bool * 1)(True), shift=round(clock.shift / step),
-                period=round(clock.interval / step)))
+                period=max(1, round(clock.interval / step)), interval_s=clock.interval,
+                shift_s=clock.shift, tunable=clock.interval_variability == "tunable"))
         self.ticks = tuple(ticks)
 
     def call(self, function: str, time: float, action: Callable[[], object]) -> None:
@@ -269,6 +272,9 @@ class Slave(Instance):
             self.warnings[function] += 1
 
     def step(self, t: float, h: float) -> None:
+        self.clock_step(t, h, ())
+
+    def clock_step(self, t: float, h: float, ticking: Sequence[ClockTick]) -> dict[str, float]:
         self.check("fmi3DoStep", self.raw.do_step.function(
             self.component, ctypes.c_double(t), ctypes.c_double(h), C_TRUE,
             *self.step_pointers), t)
@@ -277,24 +283,29 @@ class Slave(Instance):
         ev = self.events
         if ev is not None:   # as the step loop does (orchestrate.run.algorithms._events)
             reached = ev.reached.value
-            if ev.needed.value or (ev.next_defined.value and reached + EVENT_TIME_TOL * (
-                    1.0 + abs(reached)) >= ev.next_time.value):
-                self._event_iteration(t, enter=True)
+            if ticking or ev.needed.value or (ev.next_defined.value and reached + EVENT_TIME_TOL
+                                              * (1.0 + abs(reached)) >= ev.next_time.value):
+                return self._event_iteration(t, True, ticking)
+        return {}
 
-    def _event_iteration(self, t: float, enter: bool, tick: int | None = None) -> None:
+    def _event_iteration(self, t: float, enter: bool,
+                         ticking: Sequence[ClockTick]) -> dict[str, float]:
         """Event Mode (entered unless the instance is in it already): the input clocks that
-        tick at t_tick set active, discrete states updated until none needs it again, the
-        output clocks that tick got; then Step Mode."""
+        tick set active and their clocked inputs set (``on_tick``), discrete states updated
+        until none needs it again, the output clocks that tick got, the intervals of the
+        tunable clocks read; then Step Mode. The tunable clocks whose interval changed ->
+        the new interval."""
         ev = self.events
         assert ev is not None
         if enter:
             self.check(ev.enter.name, ev.enter.function(self.component), t)
-        ticking = [c for c in self.ticks if c.ticks(tick)] if tick is not None else []
-        for clock in ticking:   # as the step loop does (orchestrate.run.algorithms._events)
-            if clock.is_input:
-                clock.values[0] = True
-                self.check(clock.call.name, clock.call.function(
-                    self.component, clock.vrs, clock.n, clock.values), t)
+        inputs = [c for c in ticking if c.is_input]
+        for clock in inputs:   # as the step loop does (orchestrate.run.algorithms._events)
+            clock.values[0] = True
+            self.check(clock.call.name, clock.call.function(
+                self.component, clock.vrs, clock.n, clock.values), t)
+        if inputs and self.on_tick is not None:
+            self.on_tick(inputs, t)
         while True:
             self.check(ev.update.name, ev.update.function(self.component,
                                                           *ev.update_pointers), t)
@@ -304,10 +315,35 @@ class Slave(Instance):
             if not clock.is_input:
                 self.check(clock.call.name, clock.call.function(
                     self.component, clock.vrs, clock.n, clock.values), t)
+        changed = self._tunable_intervals(t)
         if ev.terminate.value:
             self.terminate_flag.value = True
             raise self.failure("fmi3DoStep", Status.DISCARD, t)
         self.check(ev.leave.name, ev.leave.function(self.component), t)
+        return changed
+
+    def _intervals(self, clocks: Sequence[Clock], time: float) -> list[tuple[float, int]]:
+        """fmi3GetIntervalDecimal of the clocks: (interval, qualifier) each."""
+        vrs = (ctypes.c_uint * len(clocks))(*(c.vr for c in clocks))
+        intervals = (ctypes.c_double * len(clocks))()
+        qualifiers = (ctypes.c_int * len(clocks))()
+        self.call("fmi3GetIntervalDecimal", time, lambda: self.fmu.fmi3GetIntervalDecimal(
+            self.fmu.component, vrs, len(clocks), intervals, qualifiers))
+        return list(zip(intervals, qualifiers, strict=True))
+
+    def _tunable_intervals(self, time: float) -> dict[str, float]:
+        """In Event Mode: the tunable clocks whose interval the FMU reports changed
+        (fmi3IntervalChanged, a positive interval) -> the new interval (also kept in
+        ``intervals``); not yet known or unchanged: the clock keeps its schedule."""
+        clocks = [c for c in self.model.clocks if c.interval_variability == "tunable"]
+        if not clocks:
+            return {}
+        changed: dict[str, float] = {}
+        for clock, (interval, qualifier) in zip(clocks, self._intervals(clocks, time),
+                                                strict=True):
+            if qualifier == _INTERVAL_CHANGED and interval > 0.0:
+                self.intervals[clock.name] = changed[clock.name] = float(interval)
+        return changed
 
     def terminated(self) -> bool:
         """Did the last fmi3DoStep, or the event iteration after it, set
@@ -426,28 +462,28 @@ class Slave(Instance):
         self.state = SlaveState.STEPPING
         self._check_intervals(time)
         if self.events is not None:
-            self._event_iteration(time, enter=False, tick=0)
+            self._event_iteration(time, False, [c for c in self.ticks if c.at_start])
 
     def _check_intervals(self, time: float) -> None:
-        """The intervals of fixed and tunable clocks as the FMU reports them when the
-        initialisation ends (``fmi3GetIntervalDecimal``, in Event Mode) must be the model
-        description's, which the run's ticks follow: FmuFailure otherwise (a changed
-        interval is not followed)."""
+        """The intervals of fixed clocks as the FMU reports them when the initialisation
+        ends (``fmi3GetIntervalDecimal``, in Event Mode) must be the model description's,
+        which the run's ticks follow: FmuFailure otherwise. A tunable clock's known interval
+        is followed (``intervals``)."""
         clocks = [c for c in self.model.clocks if c.interval_variability != "constant"]
+        self.intervals = {}
         if not clocks:
             return
-        vrs = (ctypes.c_uint * len(clocks))(*(c.vr for c in clocks))
-        intervals = (ctypes.c_double * len(clocks))()
-        qualifiers = (ctypes.c_int * len(clocks))()
-        self.call("fmi3GetIntervalDecimal", time, lambda: self.fmu.fmi3GetIntervalDecimal(
-            self.fmu.component, vrs, len(clocks), intervals, qualifiers))
-        for clock, interval, qualifier in zip(clocks, intervals, qualifiers, strict=True):
-            known = qualifier != 0   # fmi3IntervalNotYetKnown
-            if known and abs(interval - clock.interval) > 1e-9 * clock.interval:
+        for clock, (interval, qualifier) in zip(clocks, self._intervals(clocks, time),
+                                                strict=True):
+            known = qualifier != _INTERVAL_NOT_YET_KNOWN
+            if clock.interval_variability == "tunable":
+                self.intervals[clock.name] = (float(interval) if known and interval > 0.0
+                                              else clock.interval)
+            elif known and abs(interval - clock.interval) > 1e-9 * clock.interval:
                 raise FmuFailure(self.name, "fmi3GetIntervalDecimal", Status.ERROR, time,
                                  f"the clock {clock.name} has the interval {interval!r} s; "
                                  f"the run's ticks follow its intervalDecimal "
-                                 f"{clock.interval!r} s (a changed interval is not "
+                                 f"{clock.interval!r} s (a fixed clock's interval is not "
                                  f"followed)")
 
     def terminate(self, time: float) -> None:

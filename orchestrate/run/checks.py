@@ -193,9 +193,7 @@ def _whole_steps(seconds: float, step: float) -> int | None:
 
 
 def check_clocks(use: Use, step: float) -> None:
-    """The ticks of every clock must lie on the instance's communication points: interval
-    and shift whole multiples of the step, step_multiple 1 (the master ends no step early
-    to reach a tick; docs/scenario.md, "FMI 3.0")."""
+    """An instance with clocks steps every communication step (step_multiple 1)."""
     fmu = use.model.path.name
     for clock in use.model.clocks:
         if use.step_multiple != 1:
@@ -203,28 +201,78 @@ def check_clocks(use: Use, step: float) -> None:
                             f"instance with clocks steps every communication step, not with "
                             f"step_multiple {use.step_multiple}", use.where,
                             "remove step_multiple from this instance")
-        period = _whole_steps(clock.interval, step)
-        shift = _whole_steps(clock.shift, step)
-        if not period or shift is None:
-            raise UserError(f"instance {use.name!r}: the clock {clock.name} of {fmu} ticks at "
-                            f"{clock.shift!r} + n * {clock.interval!r} s, which are not all "
-                            f"communication points of experiment.step {step!r} s (the master "
-                            f"does not shorten steps to reach a tick)", use.where,
-                            "choose an experiment.step that divides the clock's interval and "
-                            "shift")
+
+
+def ticks_on_grid(interval: float, shift: float, step: float) -> bool:
+    """Do all ticks shift + n * interval lie on communication points of `step`?"""
+    return bool(_whole_steps(interval, step)) and _whole_steps(shift, step) is not None
+
+
+def clock_loop_reason(uses: Sequence[Use], step: float,
+                      clocked_inputs: Sequence[str]) -> str | None:
+    """Why the system needs the clock loop (orchestrate.run.loop.clockloop: steps split at
+    clock ticks between communication points, tunable intervals followed, clocked inputs
+    set at their ticks); None when the generated step loops serve it. UserError for what the
+    clock loop cannot do: an instance with a step multiple in such a system, or one that
+    cannot vary its step when steps may be split (docs/scenario.md, "FMI 3.0")."""
+    reasons: list[str] = []
+    splits = False
+    for use in uses:
+        for clock in use.model.clocks:
+            if clock.interval_variability == "tunable":
+                reasons.append(f"the clock {clock.name} of {use.name!r} is tunable")
+                splits = True
+            elif not ticks_on_grid(clock.interval, clock.shift, step):
+                reasons.append(f"the clock {clock.name} of {use.name!r} ticks between "
+                               f"communication points")
+                splits = True
+    if clocked_inputs:
+        several = len(clocked_inputs) > 1
+        reasons.append(f"the clocked input{'s' if several else ''} {', '.join(clocked_inputs)} "
+                       f"{'are' if several else 'is'} set at {'their' if several else 'its'} "
+                       f"clock's ticks")
+    if not reasons:
+        return None
+    why = "; ".join(reasons)
+    for use in uses:
+        fmu = use.model.path.name
+        if use.step_multiple != 1:
+            raise UserError(f"instance {use.name!r} has step_multiple {use.step_multiple}, but "
+                            f"{why}: such a system steps every instance every communication "
+                            f"step (and to every clock tick between them)", use.where,
+                            "remove step_multiple from this instance")
+        cs = use.model.co_simulation
+        if splits and cs is not None and not cs.can_handle_variable_step:
+            raise UserError(f"instance {use.name!r}: {fmu} cannot vary its communication step "
+                            f"(canHandleVariableCommunicationStepSize=\"false\"), but {why}: "
+                            f"every instance steps to the clock ticks between communication "
+                            f"points", use.where,
+                            "choose an experiment.step that divides the clocks' intervals and "
+                            "shifts (fixed or constant clocks), or an FMU that can vary its "
+                            "step")
+    return why
 
 
 def check_clocked_inputs(models: Mapping[str, FmuModel],
-                         inputs_set: Mapping[VarRef, HasWhere]) -> None:
-    """A clocked input (FMI 3.0: one with a clocks attribute) may be set only when its clock
-    ticks; the master sets inputs before every step: refused when connected or stimulated."""
+                         inputs_set: Mapping[VarRef, HasWhere]) -> list[str]:
+    """The clocked inputs (FMI 3.0: with a clocks attribute) the master sets: each is set
+    only at its clock's ticks, in Event Mode after fmi3SetClock (clockloop.py). UserError for
+    one clocked by an output clock or by more than one clock (the master activates input
+    clocks only, and sets a clocked input at the ticks of one)."""
+    out: list[str] = []
     for ref, source in inputs_set.items():
-        var = models[ref.instance].variables.get(ref.variable)
-        if var is not None and var.clocks:
-            raise UserError(f"{ref} is an input clocked by {', '.join(var.clocks)}: it may be "
-                            f"set only at its clock's ticks, and orchestrate sets inputs "
-                            f"before every step (clocked inputs are not supported yet)",
-                            source.where, f"leave {ref} unconnected and unstimulated")
+        model = models[ref.instance]
+        var = model.variables.get(ref.variable)
+        if var is None or not var.clocks:
+            continue
+        inputs = {c.name for c in model.clocks if c.causality == "input"}
+        if len(var.clocks) > 1 or var.clocks[0] not in inputs:
+            raise UserError(f"{ref} is an input clocked by {', '.join(var.clocks)}: orchestrate "
+                            f"sets a clocked input at the ticks of the one input clock that "
+                            f"clocks it (an input clock the master activates)", source.where,
+                            f"leave {ref} unconnected and unstimulated")
+        out.append(str(ref))
+    return sorted(out)
 
 
 # ---- result size ------------------------------------------------------------------------------

@@ -19,7 +19,8 @@ ctypes views of the buses through which the step loop copies single values (algo
 from __future__ import annotations
 
 import ctypes
-from collections.abc import Mapping
+import functools
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -27,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.fmi.description import Variable
-from orchestrate.fmi.instance import Instance, RawFunction
+from orchestrate.fmi.instance import ClockTick, Instance, RawFunction
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, FmuFailure
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
@@ -100,6 +101,8 @@ class InstancePlan:
     multiple: int
     h: ctypes.c_double
     k_last_full: int     # last macro index k whose step of `multiple` ends by the stop time
+    clocked: dict[str, tuple[SetCall, ...]] = field(default_factory=dict)
+    """Input clock -> the sets of the clocked inputs it clocks (made only at its ticks)."""
 
     def check(self, name: str, status: int, t: float) -> None:
         self.slave.check(name, status, t)
@@ -111,14 +114,26 @@ class InstancePlan:
     def set_inputs(self, buses: dict[tuple[str, str], NDArray[np.generic]], t: float) -> None:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
         for call in self.sets:
-            buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
-            if call.scratch is not None:   # as the step loop does (algorithms._sets)
-                for pos, value in enumerate(call.target.tolist()):
-                    call.scratch[pos] = value
-                call.target[:] = list(call.scratch)
-            self.check(call.name, call.function(
-                self.slave.component, call.vrs, call.n, call.pointer,
-                *((call.values or call.n,) if call.counted else ())), t)
+            self._set(call, buses, t)
+
+    def set_clocked(self, buses: dict[tuple[str, str], NDArray[np.generic]],
+                    ticking: Sequence[ClockTick], t: float) -> None:
+        """The clocked inputs of the ticking input clocks, gathered from the output bus and
+        set (the instance's ``on_tick``: in Event Mode, after the clocks were set active)."""
+        for clock in ticking:
+            for call in self.clocked.get(clock.name, ()):
+                self._set(call, buses, t)
+
+    def _set(self, call: SetCall, buses: dict[tuple[str, str], NDArray[np.generic]],
+             t: float) -> None:
+        buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+        if call.scratch is not None:   # as the step loop does (algorithms._sets)
+            for pos, value in enumerate(call.target.tolist()):
+                call.scratch[pos] = value
+            call.target[:] = list(call.scratch)
+        self.check(call.name, call.function(
+            self.slave.component, call.vrs, call.n, call.pointer,
+            *((call.values or call.n,) if call.counted else ())), t)
 
     def get_outputs(self, t: float) -> None:
         for call in self.gets:
@@ -173,6 +188,7 @@ class _Layout:
     in_size: dict[str, int] = field(default_factory=lambda: {"real": 0, "int": 0})
     gets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
     sets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
+    clocked: dict[str, dict[str, dict[str, list[Variable]]]] = field(default_factory=dict)
     stim_slot: dict[VarRef, int] = field(default_factory=dict)
 
     def take_out(self, ref: VarRef, kind: str) -> None:
@@ -191,6 +207,7 @@ def _layout(system: System) -> _Layout:
     for name, inst in system.instances.items():
         lay.gets[name] = {t: [] for t in GROUPS}
         lay.sets[name] = {t: [] for t in GROUPS}
+        lay.clocked[name] = {}
         # an array is got as a whole (FMI 3.0: one value reference, all its elements)
         wanted_arrays = {v.array for v in inst.model.variables.values()
                          if v.array is not None and (VarRef(name, v.name) in sources
@@ -199,7 +216,10 @@ def _layout(system: System) -> _Layout:
             ref = VarRef(name, var.name)
             if not inst.model.moves(var):
                 continue
-            if ref in system.inputs_set:
+            if ref in system.inputs_set and var.clocks:   # set at its clock's ticks only
+                groups = lay.clocked[name].setdefault(var.clocks[0], {t: [] for t in GROUPS})
+                groups[_group(var)].append(var)
+            elif ref in system.inputs_set:
                 lay.sets[name][_group(var)].append(var)
             elif ref in sources or ref in recorded or (var.array is not None
                                                        and var.array in wanted_arrays):
@@ -209,6 +229,10 @@ def _layout(system: System) -> _Layout:
                 lay.take_out(VarRef(name, var.name), kind)
             for var in lay.sets[name][kind]:
                 lay.take_in(VarRef(name, var.name), kind)
+        for groups in lay.clocked[name].values():
+            for kind in GROUPS:
+                for var in groups[kind]:
+                    lay.take_in(VarRef(name, var.name), kind)
     for s in system.stimuli:
         lay.stim_slot[s.target] = lay.out_size[_bus(s.variable.type)]
         lay.out_size[_bus(s.variable.type)] += 1
@@ -244,10 +268,12 @@ def _vrs(variables: list[Variable]) -> list[int]:
 
 
 def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
-               buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[SetCall, ...]:
+               buses: dict[tuple[str, str], NDArray[np.generic]],
+               groups: dict[str, list[Variable]] | None = None) -> tuple[SetCall, ...]:
+    """The instance's sets per group (of `groups`: default its inputs set every step)."""
     calls: list[SetCall] = []
     for kind in GROUPS:
-        variables = lay.sets[name][kind]
+        variables = (lay.sets[name] if groups is None else groups)[kind]
         if not variables:
             continue
         refs = [VarRef(name, v.name) for v in variables]
@@ -377,7 +403,11 @@ def build_plan(system: System, live: Instances,
             index=index, name=name, slave=slave,
             sets=_set_calls(system, lay, name, slave, buses),
             gets=_get_calls(lay, name, slave, buses), multiple=n,
-            h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n)
+            h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n,
+            clocked={clock: _set_calls(system, lay, name, slave, buses, groups)
+                     for clock, groups in lay.clocked[name].items()})
+        if inst.model.clocks:
+            slave.on_tick = functools.partial(plans[name].set_clocked, buses)
     times = row_times(system)
     recorder = Recorder(_columns(system, lay), len(times), buses, times=times,
                         every=system.record_every, whole=whole)

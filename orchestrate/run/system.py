@@ -34,6 +34,7 @@ from orchestrate.run.checks import (
     check_capabilities,
     check_clocked_inputs,
     check_result_size,
+    clock_loop_reason,
     declared_variables,
     settable_value,
 )
@@ -91,6 +92,7 @@ class System:
     tolerance: float | None
     algorithm: str
     inputs_set: dict[VarRef, Connection | StimulusDef] = field(default_factory=dict)
+    clock_loop: str | None = None        # why the clock loop runs the system (checks.py)
 
     @property
     def name(self) -> str:
@@ -519,19 +521,20 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
     inputs_set: dict[VarRef, Connection | StimulusDef] = {**connected}
     inputs_set.update({s.target: s for s in stimuli})
     check_whole_arrays(instances, inputs_set)
-    check_clocked_inputs(models_of(instances), inputs_set)
+    clocked_inputs = check_clocked_inputs(models_of(instances), inputs_set)
     record = _record(scenario, instances, set(inputs_set))
     _check_plots(scenario, record, connections)
     exp = scenario.experiment
-    check_capabilities([Use(n, i.model, i.step_multiple, i.where) for n, i in instances.items()],
-                       n_steps, exp.step)
+    uses = [Use(n, i.model, i.step_multiple, i.where) for n, i in instances.items()]
+    check_capabilities(uses, n_steps, exp.step)
+    clock_loop = clock_loop_reason(uses, exp.step, clocked_inputs)
     check_result_size(-(-n_steps // every) + 1, 1 + len(record), exp.step, every,
                       scenario.where("experiment", "stop"))
     return System(scenario=scenario, instances=instances, connections=connections,
                   stimuli=stimuli, order=order, record=record, start=exp.start, stop=exp.stop,
                   step=exp.step, n_steps=n_steps, record_every=every,
                   tolerance=exp.tolerance, algorithm=scenario.algorithm,
-                  inputs_set=inputs_set)
+                  inputs_set=inputs_set, clock_loop=clock_loop)
 
 
 # ---- live instances ---------------------------------------------------------------------------

@@ -26,6 +26,7 @@ from typing import Any
 from orchestrate.fmi.instance import C_TRUE
 from orchestrate.run.algorithms import emit_macro_step
 from orchestrate.run.loop.ccompile import CompileError
+from orchestrate.run.loop.clockloop import ClockLoop
 from orchestrate.run.loop.cloop import CompiledLoop
 from orchestrate.run.loop.loopsource import (
     Interrupted,
@@ -113,11 +114,18 @@ def _compiled(source: str, name: str) -> CodeType:
 LOOPS = ("c", "python")
 
 
-def step_loop(plan: Plan, choice: str = "c") -> tuple[Loop | CompiledLoop, str | None]:
+def step_loop(plan: Plan, choice: str = "c"
+              ) -> tuple[Loop | CompiledLoop | ClockLoop, str | None]:
     """The plan's step loop: compiled C ("c", cloop.py) or Python ("python"); when the C
-    loop cannot be built (no C compiler, or it fails), the Python loop and why."""
+    loop cannot be built (no C compiler, or it fails), the Python loop and why; for a
+    system with clocks the generated loops cannot follow (System.clock_loop), the clock
+    loop (clockloop.py, in Python, whichever was chosen; with "c", and why)."""
     if choice not in LOOPS:
         raise ValueError(f"unknown step loop {choice!r}: {' or '.join(LOOPS)}")
+    why = plan.system.clock_loop
+    if why is not None:   # clocks the generated loops cannot follow (clockloop.py)
+        return ClockLoop(plan), (f"{why}: the step loop ran in Python (the clock loop)"
+                                 if choice == "c" else None)
     if choice == "c":
         try:
             return CompiledLoop(plan), None
