@@ -443,12 +443,130 @@ def test_periodic_clocks_are_activated_at_their_ticks_by_hand(clocks3, tmp_path)
     np.testing.assert_allclose(data["c.sample"], expected, rtol=0, atol=1e-12)
 
 
-def test_clock_ticks_off_the_communication_points_are_refused(clocks3, tmp_path):
-    with pytest.raises(UserError, match=r"clock cout of Clocks3\.fmu ticks at 0\.03 \+ n \* "
-                                        r"0\.1 s, which are not all communication points"):
-        _run(_clocked(clocks3, step=0.025), tmp_path, "off", "python")
+def _clock_loop(data: dict, tmp: Path, name: str):
+    """The run of a system the clock loop runs: asked for the C loop it says why it ran in
+    Python; the CSV files are the same as with --loop python."""
+    c, py = _run(data, tmp, name, "c"), _run(data, tmp, name, "python")
+    assert c.ok and py.ok and c.loop == py.loop == "python"
+    assert c.loop_note is not None and c.loop_note.endswith(
+        ": the step loop ran in Python (the clock loop)") and py.loop_note is None
+    assert c.csv.read_bytes() == py.csv.read_bytes()
+    return c
+
+
+def test_output_clock_ticks_between_communication_points_split_the_steps(clocks3, tmp_path):
+    """With a step of 0.025 s, cout (0.03 + n * 0.1 s) ticks between communication points:
+    the master steps to each tick (t_k -> tau, Event Mode, tau -> t_k+1); the rows stay on
+    the grid and sample holds u at the last tick (u held at t_k over the step, a ramp)."""
+    step = 0.025
+    result = _clock_loop(_clocked(clocks3, step=step), tmp_path, "between")
+    assert "the clock cout of 'c' ticks between communication points" in result.loop_note
+    data = read_csv(result.csv)
+    t = data["time"]
+    assert len(t) == 21 and abs(t[-1] - 0.5) < 1e-12
+    ticks = [0.03 + n * 0.1 for n in range(5)]          # 0.03, 0.13, ..., 0.43 (by hand)
+    assert list(data["c.got"]) == [sum(1 for tau in ticks if tau <= tk + 1e-12) for tk in t]
+    # the step that ends at tau started at t_k = floor(tau / step) * step: u = t_k there
+    at = [math.floor(tau / step) * step for tau in ticks]
+    expected = [max((u for tau, u in zip(ticks, at, strict=True) if tau <= tk), default=0.0)
+                for tk in t]
+    np.testing.assert_allclose(data["c.sample"], expected, rtol=0, atol=1e-12)
+    # cin (every 0.05 s, on the grid) still ticks once at each of its ticks
+    assert list(data["c.count"]) == [math.floor(tk / 0.05 + 1e-9) + 1 for tk in t]
+
+
+def test_an_instance_with_clocks_and_a_step_multiple_is_refused(clocks3, tmp_path):
     with pytest.raises(UserError, match=r"not with step_multiple 5"):
         _run(_clocked(clocks3, step_multiple=5), tmp_path, "multiple", "python")
+
+
+@pytest.fixture(scope="module")
+def clocks4(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return helpers.build_fmi3(tmp_path_factory.mktemp("clocks4"), "Clocks4")
+
+
+def _clocks4(clocks4: Path, step: float = H, stop: float = 1.0, **extra: object) -> dict:
+    return {"fmus": {"c": {"path": str(clocks4)}},
+            "stimuli": {"c.ui": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0}},
+            "experiment": {"stop": stop, "step": step}, **extra}
+
+
+def _distinct(values: np.ndarray) -> list[float]:
+    out: list[float] = []
+    for v in values:
+        if not out or abs(v - out[-1]) > 1e-12:
+            out.append(float(v))
+    return out
+
+
+def test_input_clock_ticks_between_communication_points_and_a_clocked_input(clocks4, tmp_path):
+    """cin ticks every 0.015 s with a step of 0.01 s: the FMU counts the ticks and keeps the
+    time it was at at the last one (t_in), which takes every value n * 0.015 (by hand); the
+    stimulated clocked input ui is set only at cin's ticks (the FMU refuses it otherwise), to
+    the ramp sampled at the tick: last = ui = t_in."""
+    data = read_csv(_clock_loop(_clocks4(clocks4), tmp_path, "cin").csv)
+    t = data["time"]
+    ticks = [n * 0.015 for n in range(67)]               # 0 .. 0.99
+    assert list(data["c.n_in"]) == [sum(1 for tau in ticks if tau <= tk + 1e-12) for tk in t]
+    np.testing.assert_allclose(_distinct(data["c.t_in"]), ticks, rtol=0, atol=1e-12)
+    assert list(data["c.ui_sets"]) == list(data["c.n_in"])
+    last = [max(tau for tau in ticks if tau <= tk + 1e-12) for tk in t]
+    np.testing.assert_allclose(data["c.last"], last, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data["c.ui"], last, rtol=0, atol=1e-12)   # held since the tick
+    np.testing.assert_allclose(data["c.y"], t, rtol=0, atol=1e-12)
+
+
+def test_a_connected_clocked_input_gets_the_source_at_the_tick(clocks4, tmp_path):
+    """a.y (the time) -> b.ui, clocked by b's cin: Gauss-Seidel (a before b) has stepped a
+    to the tick when b's clock ticks, so b.last = the tick time; Jacobi sets b.ui from the
+    outputs at the start of the piece that ends at the tick (the previous tick or
+    communication point)."""
+    data = {**_clocks4(clocks4), "fmus": {"a": {"path": str(clocks4)},
+                                          "b": {"path": str(clocks4)}},
+            "connections": ["a.y -> b.ui"], "stimuli": {"a.ui": 0.5}}
+    rows = read_csv(_clock_loop(data, tmp_path, "gs").csv)
+    np.testing.assert_allclose(rows["b.last"], rows["b.t_in"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows["a.last"][1:], 0.5, rtol=0, atol=0)
+    assert list(rows["b.ui_sets"]) == list(rows["b.n_in"]) == list(rows["a.n_in"])
+    jacobi = read_csv(_clock_loop({**data, "algorithm": "jacobi"}, tmp_path, "jacobi").csv)
+    t = jacobi["time"]
+    ticks = [n * 0.015 for n in range(67)]
+    tun = [n * 0.1 for n in range(6)] + [0.5 + n * 0.05 for n in range(1, 11)]
+    points = sorted({*ticks, *tun, *(k * H for k in range(101))})
+    before = {tau: max(p for p in points if p < tau - 1e-9) for tau in ticks[1:]}
+    expected = [0.0 if tau == 0.0 else before[tau]
+                for tau in (max(x for x in ticks if x <= tk + 1e-12) for tk in t)]
+    np.testing.assert_allclose(jacobi["b.last"], expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("step", [0.01, 0.02])
+def test_a_tunable_interval_that_the_fmu_changes_is_followed(clocks4, tmp_path, step):
+    """ctun (tunable, 0.1 s) ticks at 0, 0.1, ..., 0.5; at that tick the FMU changes its
+    interval to 0.05 s (fmi3IntervalChanged): then 0.55, 0.6, ..., 1.0 (with a step of
+    0.02 s the ticks at 0.55, 0.65, ... fall between communication points)."""
+    result = _clock_loop(_clocks4(clocks4, step=step), tmp_path, f"tun{step}")
+    assert "the clock ctun of 'c' is tunable" in result.loop_note
+    data = read_csv(result.csv)
+    ticks = [n * 0.1 for n in range(6)] + [0.5 + n * 0.05 for n in range(1, 11)]
+    np.testing.assert_allclose(_distinct(data["c.t_tun"]), ticks, rtol=0, atol=1e-12)
+    assert list(data["c.n_tun"]) == [sum(1 for tau in ticks if tau <= tk + 1e-12)
+                                     for tk in data["time"]]
+
+
+def test_what_the_clock_loop_cannot_do_is_refused(clocks4, gain3, tmp_path):
+    """In a system the clock loop runs, a step multiple (of any instance) and an instance
+    that cannot vary its step (when steps are split) are refused before the run."""
+    data = {**_clocks4(clocks4), "fmus": {"c": {"path": str(clocks4)},
+                                          "g": {"path": str(gain3), "step_multiple": 2}}}
+    with pytest.raises(UserError, match=r"instance 'g' has step_multiple 2, but the clock cin "
+                                        r"of 'c' ticks between communication points"):
+        _run(data, tmp_path, "multiple", "python")
+    fixed = _edited(clocks4, tmp_path / "Fixed.fmu",
+                    'canHandleVariableCommunicationStepSize="true"',
+                    'canHandleVariableCommunicationStepSize="false"')
+    with pytest.raises(UserError, match=r"Fixed\.fmu cannot vary its communication step .*"
+                                        r"every instance steps to the clock ticks"):
+        _run(_clocks4(fixed), tmp_path, "fixed", "python")
 
 
 def test_triggered_clocks_are_refused(clocks3, tmp_path):
@@ -476,14 +594,32 @@ def test_an_interval_the_fmu_reports_otherwise_stops_the_run(clocks3, tmp_path):
            "intervalDecimal 0.2 s" in str(result.failure)
 
 
-def test_a_clocked_input_that_is_connected_or_stimulated_is_refused(clocks3, tmp_path):
+def test_a_stimulated_clocked_input_is_set_only_at_its_clock_s_ticks(clocks3, tmp_path):
+    """u clocked by cin (every 0.05 s): set at cin's ticks only, to the ramp sampled at the
+    tick; cout (0.03 + n * 0.1 s) samples it: sample = u of the last cin tick before, 0.1 n
+    (by hand). Clocked by the output clock cout it is refused (the master activates input
+    clocks only)."""
     clocked = _edited(clocks3, tmp_path / "ClockedInput.fmu",
                       'name="u" valueReference="5" causality="input"',
                       'name="u" valueReference="5" causality="input" clocks="1"')
     assert read_model(clocked).variables["u"].clocks == ("cin",)
-    with pytest.raises(UserError, match=r"c\.u is an input clocked by cin: it may be set "
-                                        r"only at its clock's ticks"):
-        _run(_clocked(clocked), tmp_path, "clocked_input", "python")
-    # unstimulated, it keeps its start value and the run goes ahead
+    result = _clock_loop(_clocked(clocked), tmp_path, "clocked_input")
+    assert "the clocked input c.u is set at its clock's ticks" in result.loop_note
+    data = read_csv(result.csv)
+    t = data["time"]
+    np.testing.assert_allclose(data["c.u"], [math.floor(tk / 0.05 + 1e-9) * 0.05 for tk in t],
+                               rtol=0, atol=1e-12)
+    ticks = [0.03 + n * 0.1 for n in range(5)]
+    expected = [max((n * 0.1 for n, tau in enumerate(ticks) if tau <= tk + 1e-12),
+                    default=0.0) for tk in t]
+    np.testing.assert_allclose(data["c.sample"], expected, rtol=0, atol=1e-12)
+    assert list(data["c.sets"]) == [math.floor(tk / 0.05 + 1e-9) + 1 for tk in t]
+    by_output = _edited(clocks3, tmp_path / "ByOutput.fmu",
+                        'name="u" valueReference="5" causality="input"',
+                        'name="u" valueReference="5" causality="input" clocks="2"')
+    with pytest.raises(UserError, match=r"c\.u is an input clocked by cout: orchestrate sets "
+                                        r"a clocked input at the ticks of the one input clock"):
+        _run(_clocked(by_output), tmp_path, "by_output", "python")
+    # unstimulated, it keeps its start value and the generated loops run it
     plain = {**_clocked(clocked), "stimuli": {}}
-    assert read_csv(_run(plain, tmp_path, "unset", "python").csv)["c.sample"][-1] == 0.0
+    assert read_csv(_both(plain, tmp_path, "unset").csv)["c.sample"][-1] == 0.0
