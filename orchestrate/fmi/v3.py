@@ -28,8 +28,12 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   fmpy); those three are not recorded or connected (the Integer bus is 32-bit).
 * Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
   after the step that ends at a tick (and at the end of the initialisation),
-  ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
-  the output clocks after them; both step loops emit the same (algorithms._events).
+  ``fmi3SetClock`` for the input clocks that tick and then the sets of their clocked inputs
+  (``Instance.on_tick``) before the updates, ``fmi3GetClock`` for the output clocks after
+  them, ``fmi3GetIntervalDecimal`` of the tunable clocks (``fmi3IntervalChanged``: the new
+  interval, which the clock loop follows; ``clock_step``). The generated step loops emit the
+  same for ticks on the communication points (algorithms._events); the clock loop
+  (orchestrate.run.loop.clockloop) calls ``clock_step`` for the rest.
 * ``Point`` (trim, linearize): Model Exchange, or Co-Simulation with directional derivatives.
 """
 
