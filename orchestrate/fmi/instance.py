@@ -192,8 +192,12 @@ class Instance(ABC):
         it, it reached the next time event, or clocks tick at t + h (`ticking`: input clocks
         set active, the on_tick sets, updates, output clocks got); the tunable clocks whose
         interval the FMU reports changed then -> their new interval. FmuFailure when a call
-        fails (a termination as the step's Discard)."""
-        raise NotImplementedError("this FMI version has no clocks")  # pragma: no cover
+        fails (a termination as the step's Discard). Here: the step of a version without
+        clocks (FMI 2.0 in a system the clock loop runs)."""
+        if ticking:   # pragma: no cover - only versions with clocks have any
+            raise NotImplementedError("this FMI version has no clocks")
+        self.step(t, h)
+        return {}
 
     def failure(self, function: str, status: int, time: float) -> FmuFailure:
         """The failure of a call that returned status (Discard, Error or Fatal); the

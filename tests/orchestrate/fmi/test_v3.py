@@ -514,6 +514,10 @@ def test_input_clock_ticks_between_communication_points_and_a_clocked_input(cloc
     np.testing.assert_allclose(data["c.last"], last, rtol=0, atol=1e-12)
     np.testing.assert_allclose(data["c.ui"], last, rtol=0, atol=1e-12)   # held since the tick
     np.testing.assert_allclose(data["c.y"], t, rtol=0, atol=1e-12)
+    # rows every 0.05 s: the same rows, every fifth
+    coarse = read_csv(_clock_loop({**_clocks4(clocks4), "output": {"interval": 0.05}},
+                                  tmp_path, "cin_coarse").csv)
+    assert coarse.tobytes() == data[::5].tobytes()
 
 
 def test_a_connected_clocked_input_gets_the_source_at_the_tick(clocks4, tmp_path):
@@ -623,3 +627,26 @@ def test_a_stimulated_clocked_input_is_set_only_at_its_clock_s_ticks(clocks3, tm
     # unstimulated, it keeps its start value and the generated loops run it
     plain = {**_clocked(clocked), "stimuli": {}}
     assert read_csv(_both(plain, tmp_path, "unset").csv)["c.sample"][-1] == 0.0
+
+
+def test_every_instance_of_the_system_steps_to_the_ticks(clocks4, probe, tmp_path):
+    """Probe.fmu (FMI 2.0, no clocks) beside Clocks4: it is stepped to every tick of cin
+    between communication points too (0.015, 0.045, 0.075 s before 0.1 s: three extra
+    steps; its steps must start where the last one ended, which it checks), and its output
+    (Gauss-Seidel: stepped before c) reaches c's clocked input at the tick."""
+    data = {"fmus": {"p": {"path": str(probe)}, "c": {"path": str(clocks4)}},
+            "connections": ["p.z -> c.ui"], "order": ["p", "c"],
+            "stimuli": {"p.u": {"type": "ramp", "time": 0.0, "duration": 1.0, "after": 1.0}},
+            "experiment": {"stop": 0.1, "step": H}}
+    rows = read_csv(_clock_loop(data, tmp_path, "probe").csv)
+    t = rows["time"]
+    between = [0.015, 0.045, 0.075]
+    k = np.rint(t / H).astype(int)
+    assert list(rows["p.steps"]) == [kk + sum(1 for tau in between if tau < tk)
+                                     for kk, tk in zip(k, t, strict=True)]
+    # p.z = the u it got for its last step: the ramp held at t_k, so at cin's tick at tau
+    # c.last = floor(tau / H) * H (the start of the macro step the tick falls in)
+    ticks = [n * 0.015 for n in range(7)]
+    held = [max(tau for tau in ticks if tau <= tk + 1e-12) for tk in t]
+    expected = [0.0 if tau == 0.0 else (math.ceil(tau / H - 1e-9) - 1) * H for tau in held]
+    np.testing.assert_allclose(rows["c.last"], expected, rtol=0, atol=1e-12)
