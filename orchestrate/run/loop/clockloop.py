@@ -127,7 +127,7 @@ class ClockLoop:
         a, first = t_k, True
         while True:
             ahead = [s.next for ss in self.schedules.values() for s in ss
-                     if s.next < t_end - self.tol]
+                     if a + self.tol < s.next < t_end - self.tol]
             b = min(ahead) if ahead else t_end
             self._piece(k, a, b, held, inputs if first else None)
             if b == t_end:
@@ -171,7 +171,8 @@ class ClockLoop:
     def _step(self, k: int, inst: InstancePlan, a: float, b: float,
               held: dict[str, NDArray[np.generic]]) -> None:
         schedules = self.schedules.get(inst.index, [])
-        ticking = [s for s in schedules if abs(s.next - b) <= self.tol]
+        ticking = [s for s in schedules if s.next <= b + self.tol]   # (none overdue: a
+        # tick too close after a piece's start to end a piece of its own is made at its end)
         clocked = any(s.clock.is_input and inst.clocked.get(s.clock.name) for s in ticking)
         if clocked:        # stimulated clocked inputs: sampled at the tick
             self.plan.stimuli.set_at(b)
