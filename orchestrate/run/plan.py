@@ -156,8 +156,8 @@ class Plan:
 
     def failure(self, exc: StepFailed) -> FmuFailure:
         """The FmuFailure of a call that failed in the step loop."""
-        return self.instances[exc.index].slave.failure(exc.function, exc.status,
-                                                       self.system.time(exc.k))
+        return self.instances[exc.index].slave.failure(
+            exc.function, exc.status, self.system.time(exc.k) if exc.time is None else exc.time)
 
     def inputs_at_stop(self) -> None:
         """The input bus as the master would set it at the stop time (stimuli sampled

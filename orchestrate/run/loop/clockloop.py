@@ -23,7 +23,8 @@ Per macro step k from t_k to t_k+1 (t_k = start + k * step, from the integer k):
   interval (and on from there); reported changed at another event, from its last tick.
 
 Warnings are counted per instance as in the generated loops; a failed call stops the loop
-with StepFailed in macro step k, as theirs do.
+with StepFailed in macro step k, as theirs do, with the time of the call (a piece's start);
+a termination requested in a split step ends the run at t_k (the rows up to it).
 """
 
 from __future__ import annotations
@@ -192,4 +193,4 @@ class ClockLoop:
     def _failed(self, inst: InstancePlan, exc: FmuFailure, t: float) -> StepFailed:
         """The loop's failure in macro step k of a call at t (the FMU's message stays in
         its log: Plan.failure takes it from there)."""
-        return StepFailed(inst.index, exc.function, int(exc.status), self.k)
+        return StepFailed(inst.index, exc.function, int(exc.status), self.k, exc.time)

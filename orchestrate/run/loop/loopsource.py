@@ -27,14 +27,17 @@ from orchestrate.fmi.names import FAILED_ABOVE
 
 class StepFailed(Exception):
     """Raised by the loop: instance `index` returned `status` from `function` in macro
-    step k (Discard, Error or Fatal)."""
+    step k (Discard, Error or Fatal); time: when the call was made, if not at t_k (the clock
+    loop's split steps)."""
 
-    def __init__(self, index: int, function: str, status: int, k: int):
+    def __init__(self, index: int, function: str, status: int, k: int,
+                 time: float | None = None):
         super().__init__(function)
         self.index = index
         self.function = function
         self.status = status
         self.k = k
+        self.time = time
 
 
 class Interrupted(Exception):

@@ -650,3 +650,21 @@ def test_every_instance_of_the_system_steps_to_the_ticks(clocks4, probe, tmp_pat
     held = [max(tau for tau in ticks if tau <= tk + 1e-12) for tk in t]
     expected = [0.0 if tau == 0.0 else (math.ceil(tau / H - 1e-9) - 1) * H for tau in held]
     np.testing.assert_allclose(rows["c.last"], expected, rtol=0, atol=1e-12)
+
+
+def test_a_call_that_fails_in_a_split_step_ends_the_run(clocks4, probe, tmp_path):
+    """Probe.fmu fails on purpose (Error) in the piece that starts at cin's tick at 0.045 s
+    (between communication points): the run stops there, its failure names the instance,
+    the call and that time; the rows before (to 0.04 s) are written."""
+    data = {"fmus": {"p": {"path": str(probe), "parameters": {"fail_time": 0.045,
+                                                                "fail_status": 3}},
+                     "c": {"path": str(clocks4)}},
+            "stimuli": {"c.ui": 1.0}, "experiment": {"stop": 0.1, "step": H}}
+    for loop in ("c", "python"):
+        result = _run(data, tmp_path, "fails", loop)
+        assert not result.ok and result.loop == "python"
+        text = str(result.failure)
+        assert text.startswith("p: fmi2DoStep at t = 0.045"), text
+        assert "returned Error; the FMU said: probe p: failing on purpose at t = 0.04" in text
+        rows = read_csv(result.csv)
+        assert rows["time"][-1] == pytest.approx(0.04)
