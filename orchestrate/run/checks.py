@@ -16,6 +16,11 @@ allowed values and the fix. The rules (docs/scenario.md, "Checks before the run"
   when it happens: whether a step is discarded is not known before).
 * ``canBeInstantiatedOnlyOncePerProcess="true"``: refused when two instances use the FMU.
   Sweeps run such systems in worker processes of their own.
+* FMI 3.0 clocks: an instance with clocks has no step multiple. A system whose clocks tick
+  between communication points, are tunable, or clock inputs that are set runs in the clock
+  loop (``clock_loop_reason``): refused there are step multiples of any instance and, when
+  steps may be split, instances that cannot vary their step; an input clocked by an output
+  clock or by several clocks is refused (``check_clocked_inputs``).
 * The result must fit in memory: refused otherwise, with the size and the fix.
 """
 
