@@ -105,11 +105,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                                "run again continues it) and campaign.png go")
     for p in (worked, campaign):
         p.add_argument("--build", type=Path, default=BUILD, help="the FMUs' folder")
-    args = top.parse_args(list(sys.argv[1:] if argv is None else argv))
+    words = list(sys.argv[1:] if argv is None else argv)
+    if not words or words[0] not in ("worked", "campaign", "-h", "--help"):
+        words = ["worked", *words]          # the worked example is the default command
+    args = top.parse_args(words)
     if args.command == "campaign":
         return _campaign(args.count, args.workers, args.scheduler, args.out, args.build)
-    return _worked(getattr(args, "out", Path("results/identify")),
-                   getattr(args, "build", BUILD))
+    return _worked(args.out, args.build)
 
 
 if __name__ == "__main__":
