@@ -28,8 +28,9 @@ VERSIONS = ("2.0", "3.0")
 # FMI 3.0 type -> the master's type: Float64 and Float32 travel as Real, Int32, Int8, UInt8,
 # Int16 and UInt16 as Integer, Boolean as Boolean (the narrower ones and Boolean converted at
 # their get and set, Variable.fmi_type), an Enumeration as Integer (its items' values on
-# the Integer bus, got and set as Int64); UInt32, Int64, UInt64, Binary keep their FMI 3.0
-# names: set as parameters and start values only (a value of them may not fit the Integer bus)
+# the Integer bus, got and set as Int64); UInt32, Int64, UInt64 and Binary keep their FMI 3.0
+# names: the three integer types travel on a bus of their own, 64 bits wide (WIDE_RANGES),
+# Binary is set as parameters and start values only
 _TYPES_3 = {"Float64": REAL, "Float32": REAL, "Int32": INTEGER, "Int8": INTEGER,
             "UInt8": INTEGER, "Int16": INTEGER, "UInt16": INTEGER, "Boolean": BOOLEAN,
             "String": STRING, ENUMERATION: INTEGER}
@@ -39,11 +40,12 @@ INT_RANGES = {"Int8": (-128, 127), "UInt8": (0, 255), "Int16": (-32768, 32767),
               ENUMERATION: (-2**31, 2**31 - 1)}
 WIDE_RANGES = {"UInt32": (0, 2**32 - 1), "Int64": (-2**63, 2**63 - 1),
                "UInt64": (0, 2**64 - 1)}
-"""FMI 3.0 integer types wider than the Integer bus: set as parameters and start values only
-(their ranges kept as exact integers)."""
+"""FMI 3.0 integer types wider than the Integer bus (int32): recorded, connected and
+stimulated on the wide bus (int64; a UInt64 as its 64 bits, orchestrate.run.plan), set
+exactly as parameters and start values (their ranges kept as exact integers)."""
 FLOAT32_MAX = 3.4028234663852886e38
 MOVED_2 = frozenset({REAL, INTEGER, BOOLEAN})
-MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN})
+MOVED_3 = frozenset({REAL, INTEGER, BOOLEAN, *WIDE_RANGES})
 SETTABLE = frozenset({REAL, INTEGER, BOOLEAN, STRING, "Binary", *WIDE_RANGES})
 
 
@@ -189,7 +191,8 @@ class FmuModel:
         if var.type == STRING:
             return "a String variable; String variables are never recorded or connected"
         moved = (", ".join(sorted(self.moved)) if self.fmi_version == "2.0"
-                 else "Float64, Float32, Int32, Int8, UInt8, Int16, UInt16 and Boolean")
+                 else "Float64, Float32, Int32, Int8, UInt8, Int16, UInt16, UInt32, Int64, "
+                      "UInt64 and Boolean")
         return (f"a {var.type} variable of an FMI {self.fmi_version} FMU; orchestrate records, "
                 f"connects and stimulates {moved} variables of FMI {self.fmi_version} FMUs")
 
@@ -205,19 +208,32 @@ class FmuModel:
         return {name for deps in self.depends.values() for name in deps}
 
 
+def integer_range(var: Variable) -> tuple[int, int] | None:
+    """The values an integer variable's type holds (Integer of FMI 2.0: Int32; Enumeration:
+    Int32; FMI 3.0 Int8 ... UInt64); None for a variable of another type."""
+    if var.type == INTEGER:
+        return INT_RANGES[var.fmi_type or "Int32"]
+    return WIDE_RANGES.get(var.type)
+
+
+def type_label(var: Variable) -> str:
+    """The variable's type as a message names it: Float32, Int8, UInt64, ...; Real and
+    Integer as Float64 and Int32."""
+    return var.fmi_type or {REAL: "Float64", INTEGER: "Int32"}.get(var.type, var.type)
+
+
 def holds(target: Variable, source: Variable) -> bool:
-    """Can target hold every value of source (a connection loses nothing)? The types are
-    equal (Real, Integer, Boolean); Float32 holds no Float64, a narrower integer type not
-    every value of a wider one."""
+    """Can target hold every value of source (a connection loses nothing)? Integers of any
+    width: the target's type holds the source type's range (Int32 -> Int64, UInt32 -> Int64,
+    UInt8 -> UInt64; not UInt64 -> Int64, Int64 -> Int32); otherwise the types are equal
+    (Real, Boolean) and Float32 holds no Float64."""
+    source_range, target_range = integer_range(source), integer_range(target)
+    if source_range is not None and target_range is not None:
+        return target_range[0] <= source_range[0] and source_range[1] <= target_range[1]
     if source.type != target.type:
         return False
-    a, b = source.fmi_type, target.fmi_type
     if source.type == REAL:
-        return b is None or a == b
-    if source.type == INTEGER:
-        lo, hi = INT_RANGES[a or "Int32"]
-        lo2, hi2 = INT_RANGES[b or "Int32"]
-        return lo2 <= lo and hi <= hi2
+        return target.fmi_type is None or source.fmi_type == target.fmi_type
     return True
 
 

@@ -14,6 +14,9 @@ from enum import Enum, IntEnum
 
 REAL, INTEGER, BOOLEAN, STRING = "Real", "Integer", "Boolean", "String"
 ENUMERATION = "Enumeration"
+WIDE = ("UInt32", "Int64", "UInt64")
+"""The FMI 3.0 integer types wider than the Integer bus (int32): they keep their names as
+variable types and travel on a bus of their own (int64, a UInt64 as its 64 bits)."""
 
 
 class Status(IntEnum):

@@ -17,15 +17,16 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
   ``fmi3GetInt32``, ``fmi3GetBoolean``, ``fmi3GetFloat32``, ``fmi3GetInt8`` ... and the sets
   (each also takes the number of values: ``Version.values_counted``; a Boolean, Float32,
-  Int8, UInt8, Int16, UInt16 or Enumeration goes through an array of its C type next to the
+  Int8, UInt8, Int16, UInt16, UInt32 or Enumeration goes through an array of its C type next to the
   bus: ``Version.scratch_types``) and ``fmi3DoStep`` with its four output arguments
   (``Instance.step_pointers``). A step that sets ``terminateSimulation`` ends the run as a
   requested termination does (``terminate_flag``).
-* Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer)
-  and Boolean variables, and the elements of arrays of them, are recorded, connected and
-  stimulated; String and Binary variables set as parameters and start values
-  (``fmi3SetString``, ``fmi3SetBinary``), UInt32, Int64 and UInt64 too (exactly, through
-  fmpy); those three are not recorded or connected (the Integer bus is 32-bit).
+* Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer),
+  UInt32, Int64, UInt64 (on the wide bus: ``fmi3GetInt64`` and ``fmi3GetUInt64`` straight
+  into it, a UInt32 through an array of its C type) and Boolean variables, and the elements
+  of arrays of them, are recorded, connected and stimulated, and set exactly as parameters
+  and start values; String and Binary variables are set as parameters and start values only
+  (``fmi3SetString``, ``fmi3SetBinary``).
 * Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
   after the step that ends at a tick (and at the end of the initialisation),
   ``fmi3SetClock`` for the input clocks that tick before the updates, ``fmi3GetClock`` for
@@ -67,17 +68,20 @@ from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, STRING, FmuFailure, Sl
 
 _C_NAMES = {REAL: "Float64", INTEGER: "Int32", BOOLEAN: "Boolean", "Float32": "Float32",
             "Int8": "Int8", "UInt8": "UInt8", "Int16": "Int16", "UInt16": "UInt16",
-            "Enumeration": "Int64"}
-# the C element type of each group whose C values are not the bus's (double, int)
+            "Enumeration": "Int64", "UInt32": "UInt32", "Int64": "Int64", "UInt64": "UInt64"}
+# the C element type of each group whose C values are not the bus's (double, int; Int64 and
+# UInt64 are the wide bus's long long, a UInt64 as its 64 bits)
 _SCRATCH: dict[str, type] = {BOOLEAN: ctypes.c_bool, "Float32": ctypes.c_float,
                              "Int8": ctypes.c_int8, "UInt8": ctypes.c_uint8,
                              "Int16": ctypes.c_int16, "UInt16": ctypes.c_uint16,
-                             "Enumeration": ctypes.c_int64}
-_WIDE: dict[str, type] = {"UInt32": ctypes.c_uint32, "Int64": ctypes.c_int64,
-                          "UInt64": ctypes.c_uint64}   # set as parameters and start values
+                             "Enumeration": ctypes.c_int64, "UInt32": ctypes.c_uint32}
+_SET_ELEMENT: dict[str, type] = {**_SCRATCH, REAL: ctypes.c_double, INTEGER: ctypes.c_int,
+                                 "Int64": ctypes.c_int64, "UInt64": ctypes.c_uint64}
+"""The C element type of the values of each group that set_values sends."""
 _C_ELEMENT = {"Float64": "double", "Int32": "int", "Boolean": "_Bool", "Float32": "float",
               "Int8": "signed char", "UInt8": "unsigned char", "Int16": "short",
-              "UInt16": "unsigned short", "Int64": "long long"}
+              "UInt16": "unsigned short", "Int64": "long long", "UInt32": "unsigned int",
+              "UInt64": "unsigned long long"}
 
 
 def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
@@ -96,7 +100,8 @@ def _typedefs() -> tuple[dict[str, str], dict[str, str]]:
 
 _GET_SET_TYPES, _GET_SET_DEFS = _typedefs()
 EVENT_TIME_TOL = 1e-9     # as orchestrate.run.algorithms.EVENT_TIME_TOL
-MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16", "Enumeration")
+MOVED = (REAL, INTEGER, BOOLEAN, "Float32", "Int8", "UInt8", "Int16", "UInt16", "Enumeration",
+         "UInt32", "Int64", "UInt64")
 
 VERSION = Version(
     name="3.0",
@@ -356,7 +361,7 @@ class Slave(Instance):
                 n = len(pairs)
                 refs = [vr for vr, _ in pairs if vr >= 0]   # an array's once
                 vrs = (ctypes.c_uint * len(refs))(*refs)
-                element = _SCRATCH.get(kind, ctypes.c_double if kind == REAL else ctypes.c_int)
+                element = _SET_ELEMENT[kind]
                 vals = (element * n)(*(_c_value(kind, v) for _, v in pairs))
                 call = self.raw.set[kind]
                 self.check(call.name, call.function(self.component, vrs,
@@ -368,13 +373,6 @@ class Slave(Instance):
             texts = (ctypes.c_char_p * len(pairs))(*(str(v).encode("utf-8") for _, v in pairs))
             self.call("fmi3SetString", time,
                       lambda: fmu.fmi3SetString(c, vrs_s, len(pairs), texts, len(pairs)))
-        for kind, element in _WIDE.items():   # wider than the Integer bus: through fmpy
-            wide = by_type.get(kind)
-            if wide:
-                refs = [vr for vr, _ in wide if vr >= 0]
-                vrs_w = (ctypes.c_uint * len(refs))(*refs)
-                vals_w = (element * len(wide))(*(int(v) for _, v in wide))  # type: ignore[call-overload]
-                self._set_wide(kind, vrs_w, vals_w, time)
         blobs = by_type.get("Binary")
         if blobs:   # scalars (an array's elements would need one size per element: as here)
             vrs_b = (ctypes.c_uint * len(blobs))(*(vr for vr, _ in blobs))
@@ -387,12 +385,6 @@ class Slave(Instance):
                 *(ctypes.cast(b, ctypes.POINTER(ctypes.c_uint8)) for b in buffers))
             self.call("fmi3SetBinary", time, lambda: fmu.fmi3SetBinary(
                 c, vrs_b, len(blobs), sizes, pointers, len(blobs)))
-
-    def _set_wide(self, kind: str, vrs: ctypes.Array[ctypes.c_uint],
-                  values: ctypes.Array[ctypes.c_int64], time: float) -> None:
-        setter = getattr(self.fmu, f"fmi3Set{kind}")
-        self.call(f"fmi3Set{kind}", time, lambda: setter(self.fmu.component, vrs, len(vrs),
-                                                         values, len(values)))
 
     def _whole_arrays(self, values: Sequence[tuple[Variable, object]]
                       ) -> list[tuple[Variable, object]]:

@@ -47,9 +47,10 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
     comp = w.bind(f"c{i}", inst.slave.component)
     stimuli = plan.stimuli
     for j, call in enumerate(inst.sets):
-        if w.one_by_one or len(call.sources) <= COPY_LIMIT:
-            for pos, slot in enumerate(call.sources):
-                source = stimuli.source(w, call.kind, slot) or w.output(call.kind, slot)
+        if w.one_by_one or len(call.sources) <= COPY_LIMIT or not call.one_bus:
+            for pos, slot in enumerate(call.sources):   # a wide input's maybe from 'int'
+                kind = call.from_kind(pos)
+                source = stimuli.source(w, kind, slot) or w.output(kind, slot)
                 w.copy(indent, w.input(call.kind, call.lo + pos), source)
         else:
             stimuli.stage(call.kind, call.sources)

@@ -17,6 +17,9 @@ allowed values and the fix. The rules (docs/scenario.md, "Checks before the run"
 * ``canBeInstantiatedOnlyOncePerProcess="true"``: refused when two instances use the FMU.
   Sweeps run such systems in worker processes of their own.
 * The result must fit in memory: refused otherwise, with the size and the fix.
+* A stimulus of an FMI 3.0 UInt32, Int64 or UInt64 input gives exact integers: a constant,
+  step, square or held table whose every value is an integer in the declared range
+  (``check_exact_stimulus``); ramps, sines and linear tables give values between them.
 """
 
 from __future__ import annotations
@@ -24,13 +27,14 @@ from __future__ import annotations
 import difflib
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import NamedTuple, Protocol
 
 from orchestrate.errors import Location, UserError
 from orchestrate.fmi.description import WIDE_RANGES, Declared, FmuModel, Variable
 from orchestrate.run.graph import VarRef
 from orchestrate.scenario.schema import HexValue
+from orchestrate.scenario.stimuli import StimulusSpec, Table, TableStimulus, written
 
 Value = bool | int | float | str
 SetValue = Value | bytes          # a Binary value: its bytes
@@ -128,6 +132,32 @@ def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> 
         raise UserError(f"{ref} = {value!r} is outside the range the FMU declares, "
                         f"{_range_text(d)}", where, f"choose a value in {_range_text(d)}")
     return value
+
+
+def check_exact_stimulus(var: Variable, d: Declared, spec: StimulusSpec, table: Table | None,
+                         role: str, where: Callable[[str], Location | None]) -> None:
+    """UserError unless the stimulus of the wide integer input var gives exact integers in
+    its declared range. where(field): the place of a field of the stimulus (its table file's
+    data rows are named in the message)."""
+    values = written(spec, table)
+    fix = ("use a constant, step or square stimulus, or a table with interpolation: hold, "
+           "with integer values")
+    if values is None:
+        how = ("a table interpolated linearly" if isinstance(spec, TableStimulus)
+               else f"a {spec.type} stimulus")
+        raise UserError(f"{role}: {var.name} is a {var.type} input, which takes exact "
+                        f"integers; {how} gives values between the written ones",
+                        where("type"), fix)
+    for place, value in values:
+        in_table = isinstance(spec, TableStimulus)
+        at = where("file" if in_table else place)
+        text = f"{role}: {var.name}, {place}" if not in_table else (
+            f"{role}: table file {getattr(spec, 'file', '')}, {place}")
+        if value is None or isinstance(value, bool) or (
+                isinstance(value, float) and not value.is_integer()):
+            raise UserError(f"{text}: {'the value' if value is None else repr(value)} is no "
+                            f"integer; {var.name} is a {var.type} input", at, fix)
+        check_value(d, int(value), text, at)
 
 
 # ---- capabilities -----------------------------------------------------------------------------

@@ -5,11 +5,13 @@ loop stage's: orchestrate.run.loop.sequence.)
 
 Buses (numpy arrays; the FMUs read and write them through ctypes pointers):
 
-* output bus (Real: float64, Integer/Boolean: int32): slot 0 of the Real bus is the time,
+* output bus (Real: float64, Integer/Boolean: int32, the FMI 3.0 UInt32, Int64, UInt64: the
+  wide bus, int64, a UInt64 as its 64 bits): slot 0 of the Real bus is the time,
   then each instance's region that its get of type T fills in one call (connection sources and
   recorded variables), then one slot per stimulus;
 * input bus: each instance's region that its set of type T sends in one call (inputs set by the
-  master), gathered from the output bus (connection sources and stimulus slots alike).
+  master), gathered from the output bus (connection sources and stimulus slots alike; a wide
+  input connected to a narrower integer output from that output's bus).
 
 Per kind the output bus and the input bus are the two halves of one array (the recorder's
 ``whole``), so that one copy of it records a row (see recorder.py); ``Plan.c_buses`` are
@@ -28,7 +30,8 @@ from numpy.typing import NDArray
 
 from orchestrate.fmi.description import Variable
 from orchestrate.fmi.instance import Instance, RawFunction
-from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, FmuFailure
+from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, WIDE, FmuFailure
+from orchestrate.run.buses import BUS_DTYPES, KINDS, bus_kind, wide_bits
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
 from orchestrate.run.staging import Stimuli
@@ -37,14 +40,16 @@ from orchestrate.scenario.schema import ScalarValue
 
 TYPES = (REAL, INTEGER, BOOLEAN)
 GROUPS = (REAL, "Float32", INTEGER, "Int8", "UInt8", "Int16", "UInt16", "Enumeration",
-          BOOLEAN)
+          BOOLEAN, *WIDE)
 """One get and one set per instance and group: a type, or the FMI 3.0 type of a narrower
-Real or Integer (Variable.fmi_type); FMI 2.0 has the first, third and last only."""
+Real or Integer (Variable.fmi_type); FMI 2.0 has Real, Integer and Boolean only."""
 
 
 def _group(var: Variable) -> str:
     return var.fmi_type or var.type
-CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int]
+CBus = ctypes.Array[ctypes.c_double] | ctypes.Array[ctypes.c_int] | ctypes.Array[
+    ctypes.c_longlong]
+_C_BUS = {"real": ctypes.c_double, "int": ctypes.c_int, "wide": ctypes.c_longlong}
 
 
 class SetCall(NamedTuple):
@@ -56,7 +61,7 @@ class SetCall(NamedTuple):
     vrs: ctypes.Array[ctypes.c_uint]
     n: ctypes.c_size_t
     pointer: ctypes.c_void_p             # into the input bus at lo
-    kind: str                            # bus kind: 'real' or 'int'
+    kind: str                            # bus kind: 'real', 'int' or 'wide'
     lo: int
     sources: tuple[int, ...]
     source_index: NDArray[np.intp]       # the sources as an index array ...
@@ -64,6 +69,25 @@ class SetCall(NamedTuple):
     counted: bool = False                # the call also takes the value count (FMI 3.0)
     scratch: ctypes.Array[ctypes.c_bool] | None = None   # C bools the call sends (FMI 3.0)
     values: ctypes.c_size_t | None = None   # with arrays: the values, more than the vrs
+    source_kinds: tuple[str, ...] = ()   # the bus of each source when not all are on the
+                                         # call's (a wide input from an Int32 output)
+
+    def from_kind(self, pos: int) -> str:
+        """The bus kind of the output-bus slot the pos-th value comes from."""
+        return self.source_kinds[pos] if self.source_kinds else self.kind
+
+    @property
+    def one_bus(self) -> bool:
+        """Do all values come from the output bus of the call's own kind (one gather)?"""
+        return not self.source_kinds
+
+    def gather(self, buses: dict[tuple[str, str], NDArray[np.generic]]) -> None:
+        """The values from the output bus into the input bus (outside the step loop)."""
+        if self.one_bus:
+            buses[(PRE, self.kind)].take(self.source_index, None, self.target, "clip")
+            return
+        for pos, slot in enumerate(self.sources):
+            self.target[pos] = buses[(PRE, self.from_kind(pos))][slot]
 
 
 class GetCall(NamedTuple):
@@ -86,8 +110,7 @@ class GetCall(NamedTuple):
                 if self.counted else (component, self.vrs, self.n, self.pointer))
 
 
-def _bus(kind: str) -> str:
-    return "real" if kind in (REAL, "Float32") else "int"
+_bus = bus_kind
 
 
 @dataclass
@@ -111,7 +134,7 @@ class InstancePlan:
     def set_inputs(self, buses: dict[tuple[str, str], NDArray[np.generic]], t: float) -> None:
         """Gather the inputs from the output bus and set them (outside the step loop)."""
         for call in self.sets:
-            buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+            call.gather(buses)
             if call.scratch is not None:   # as the step loop does (algorithms._sets)
                 for pos, value in enumerate(call.target.tolist()):
                     call.scratch[pos] = value
@@ -151,7 +174,7 @@ class Plan:
         self.stimuli.set_at(self.system.time(self.system.n_steps))
         for inst in self.instances:
             for call in inst.sets:
-                self.buses[(PRE, call.kind)].take(call.source_index, None, call.target, "clip")
+                call.gather(self.buses)
 
 
 def _pointer(bus: NDArray[np.generic], lo: int) -> ctypes.c_void_p:
@@ -160,7 +183,11 @@ def _pointer(bus: NDArray[np.generic], lo: int) -> ctypes.c_void_p:
 
 def _start(var: Variable) -> float | int:
     value = var.start_value
-    return 0 if value is None else int(value) if isinstance(value, bool) else value
+    if value is None:
+        return 0
+    if isinstance(value, bool):
+        return int(value)
+    return wide_bits(int(value)) if var.type in WIDE else value
 
 
 @dataclass
@@ -169,8 +196,8 @@ class _Layout:
 
     out_slot: dict[VarRef, int] = field(default_factory=dict)
     in_slot: dict[VarRef, int] = field(default_factory=dict)
-    out_size: dict[str, int] = field(default_factory=lambda: {"real": 1, "int": 0})
-    in_size: dict[str, int] = field(default_factory=lambda: {"real": 0, "int": 0})
+    out_size: dict[str, int] = field(default_factory=lambda: {"real": 1, "int": 0, "wide": 0})
+    in_size: dict[str, int] = field(default_factory=lambda: {"real": 0, "int": 0, "wide": 0})
     gets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
     sets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
     stim_slot: dict[VarRef, int] = field(default_factory=dict)
@@ -215,11 +242,12 @@ def _layout(system: System) -> _Layout:
     return lay
 
 
-def _source_slot(system: System, lay: _Layout, ref: VarRef) -> int:
+def _source_slot(system: System, lay: _Layout, ref: VarRef) -> tuple[str, int]:
+    """The bus kind and output-bus slot an input set by the master is gathered from."""
     driver: Connection | StimulusDef = system.inputs_set[ref]
     if isinstance(driver, StimulusDef):
-        return lay.stim_slot[ref]
-    return lay.out_slot[driver.src]
+        return _bus(driver.variable.type), lay.stim_slot[ref]
+    return _bus(_group(system.variable(driver.src))), lay.out_slot[driver.src]
 
 
 def _scratch(slave: Instance, kind: str, n: int) -> ctypes.Array[ctypes.c_bool] | None:
@@ -253,7 +281,9 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
         refs = [VarRef(name, v.name) for v in variables]
         lo = lay.in_slot[refs[0]]
         bus_in = buses[(POST, _bus(kind))]
-        sources = tuple(_source_slot(system, lay, r) for r in refs)
+        located = [_source_slot(system, lay, r) for r in refs]
+        sources = tuple(slot for _, slot in located)
+        source_kinds = tuple(k for k, _ in located)
         raw = slave.raw.set[kind]
         scratch = _scratch(slave, kind, len(refs))
         vrs = _vrs(variables)
@@ -264,7 +294,8 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
             pointer=_pointer(bus_in, lo) if scratch is None else _address(scratch),
             kind=_bus(kind), lo=lo, sources=sources,
             source_index=np.array(sources, dtype=np.intp), target=bus_in[lo:lo + len(refs)],
-            counted=slave.version.values_counted, scratch=scratch))
+            counted=slave.version.values_counted, scratch=scratch,
+            source_kinds=() if all(k == _bus(kind) for k in source_kinds) else source_kinds))
     return tuple(calls)
 
 
@@ -318,14 +349,13 @@ def _buses(sizes: dict[str, tuple[int, int]]) -> tuple[
         dict[tuple[str, str], CBus]]:
     """Per kind one array, its output half and input half, and ctypes views of both."""
     whole: dict[str, NDArray[np.generic]] = {
-        "real": np.zeros(sum(sizes["real"]), dtype=np.float64),
-        "int": np.zeros(sum(sizes["int"]), dtype=np.int32)}
+        kind: np.zeros(sum(sizes[kind]), dtype=BUS_DTYPES[kind]) for kind in KINDS}
     buses: dict[tuple[str, str], NDArray[np.generic]] = {}
     c_buses: dict[tuple[str, str], CBus] = {}
     for kind, (n_out, n_in) in sizes.items():
         buses[(PRE, kind)] = whole[kind][:n_out]
         buses[(POST, kind)] = whole[kind][n_out:]
-        ctype = ctypes.c_double if kind == "real" else ctypes.c_int
+        ctype = _C_BUS[kind]
         memory = memoryview(whole[kind])  # type: ignore[arg-type]  # ctypes views share it
         c_buses[(PRE, kind)] = (ctype * n_out).from_buffer(memory)
         c_buses[(POST, kind)] = (ctype * n_in).from_buffer(memory, n_out * memory.itemsize)
@@ -334,7 +364,7 @@ def _buses(sizes: dict[str, tuple[int, int]]) -> tuple[
 
 def _stimuli(system: System, lay: _Layout,
              buses: dict[tuple[str, str], NDArray[np.generic]]) -> Stimuli:
-    by_kind: dict[str, list[StimulusDef]] = {"real": [], "int": []}
+    by_kind: dict[str, list[StimulusDef]] = {"real": [], "int": [], "wide": []}
     for s in sorted(system.stimuli, key=lambda s: lay.stim_slot[s.target]):
         by_kind[_bus(s.variable.type)].append(s)
     views: dict[str, NDArray[np.generic]] = {}
@@ -360,7 +390,8 @@ def build_plan(system: System, live: Instances,
     lay = _layout(system)
     whole, buses, c_buses = _buses({
         "real": (lay.out_size["real"], max(lay.in_size["real"], 1)),
-        "int": (max(lay.out_size["int"], 1), max(lay.in_size["int"], 1))})
+        "int": (max(lay.out_size["int"], 1), max(lay.in_size["int"], 1)),
+        "wide": (max(lay.out_size["wide"], 1), max(lay.in_size["wide"], 1))})
     for ref, slot in lay.out_slot.items():
         var = system.variable(ref)
         buses[(PRE, _bus(var.type))][slot] = _start(var)

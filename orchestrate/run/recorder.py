@@ -5,7 +5,8 @@ Booleans as 0/1).
 
 A row at time t_k holds the outputs at t_k (the output bus before the step from t_k) and the
 inputs the master set for the step from t_k (the input bus after it set them): each input
-value holds over [t_k, t_k+1). The recorder keeps, per bus kind (Real; Integer and Boolean),
+value holds over [t_k, t_k+1). The recorder keeps, per bus kind (Real; Integer and Boolean;
+the wide integers UInt32, Int64 and UInt64, only when one of them is recorded),
 one 2-D array ``snapshots`` whose row r holds the output bus of row r followed by the input
 bus of row r - 1. When the output bus and the input bus are the two halves of one array
 (plan.py allocates them so) and every communication point is recorded, the state at the end
@@ -24,17 +25,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL
+from orchestrate.run.buses import KINDS, bus_kind
 from orchestrate.run.loop.loopsource import LoopWriter
 
 PRE, POST = "pre", "post"
 DTYPES: dict[str, np.dtype[np.generic]] = {    # a result column's numpy type, per FMI type
-    REAL: np.dtype(np.float64), INTEGER: np.dtype(np.int32), BOOLEAN: np.dtype(np.bool_)}
+    REAL: np.dtype(np.float64), INTEGER: np.dtype(np.int32), BOOLEAN: np.dtype(np.bool_),
+    "UInt32": np.dtype(np.uint32), "Int64": np.dtype(np.int64), "UInt64": np.dtype(np.uint64)}
 
 
 @dataclass(frozen=True)
 class Column:
     name: str            # "time" or "instance.variable"
-    type: str            # Real, Integer or Boolean
+    type: str            # Real, Integer, Boolean; UInt32, Int64, UInt64 (FMI 3.0)
     phase: str           # PRE: from the output bus before the step; POST: from the input bus
     slot: int            # index in that bus
     unit: str | None = None
@@ -71,7 +74,8 @@ class Recorder:
         self.dtype = np.dtype([(c.name, DTYPES[c.type]) for c in self.columns])
         self.times = np.zeros(max(n_rows, 1))
         self.buses = buses
-        self.kinds = ["real"] + (["int"] if any(c.type != REAL for c in self.columns) else [])
+        kinds = {bus_kind(c.type) for c in self.columns}
+        self.kinds = ["real"] + [k for k in KINDS[1:] if k in kinds]
         self.snapshots: dict[str, NDArray[np.generic]] = {}
         self.pre: dict[str, NDArray[np.generic]] = {}
         self.post: dict[str, NDArray[np.generic]] = {}
@@ -181,8 +185,9 @@ class Recorder:
             if i == 0 and c.name == "time":
                 out[c.name] = self.times[:n]
                 continue
-            kind = "real" if c.type == REAL else "int"
-            source = (self.pre if c.phase == PRE else self.post)[kind][:n, c.slot]
+            source = (self.pre if c.phase == PRE else self.post)[bus_kind(c.type)][:n, c.slot]
+            if c.type == "UInt64":   # its 64 bits on the int64 bus
+                source = source.view(np.uint64)
             out[c.name] = source != 0 if c.type == BOOLEAN else source
         # numpy.lib.recfunctions.repack_fields without importing it (and numpy.ma with it)
         packed = np.dtype([(name, out.dtype.fields[name][0]) for name in out.dtype.names])

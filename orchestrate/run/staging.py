@@ -17,9 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from orchestrate.run.buses import wide_bits
 from orchestrate.run.loop.loopsource import LoopWriter
 from orchestrate.run.system import StimulusDef
-from orchestrate.scenario.stimuli import evaluate
+from orchestrate.scenario.stimuli import evaluate, exact
 from orchestrate.scenario.values import as_type
 
 Samples = list[float] | list[int]   # one stimulus over a chunk, typed as its bus holds it
@@ -27,7 +28,7 @@ Samples = list[float] | list[int]   # one stimulus over a chunk, typed as its bu
 
 @dataclass
 class Stimuli:
-    """The stimuli of a run, per bus kind ('real', 'int') in slot order."""
+    """The stimuli of a run, per bus kind ('real', 'int', 'wide') in slot order."""
 
     by_kind: dict[str, list[StimulusDef]]
     slots: dict[str, list[int]]               # kind -> output-bus slot of each stimulus
@@ -48,6 +49,9 @@ class Stimuli:
 
     def _typed(self, kind: str, times: NDArray[np.float64]) -> list[NDArray[np.generic]]:
         dtype = self.views[kind].dtype
+        if kind == "wide":   # exact integers as written (checks.check_exact_stimulus)
+            return [np.array([wide_bits(int(v)) for v in exact(s.spec, times, s.table)],
+                             dtype=dtype) for s in self.by_kind[kind]]
         return [as_type(evaluate(s.spec, times, s.table), s.variable.type).astype(dtype)
                 for s in self.by_kind[kind]]
 

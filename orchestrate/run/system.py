@@ -19,12 +19,14 @@ from orchestrate.fmi.description import (
     FmuModel,
     Variable,
     holds,
+    integer_range,
     read_model,
+    type_label,
     variable_hint,
 )
 from orchestrate.fmi.fmu_io import extract, open_instance, remove_extracted
 from orchestrate.fmi.instance import Instance
-from orchestrate.fmi.names import STRING, FmuFailure
+from orchestrate.fmi.names import STRING, WIDE, FmuFailure
 from orchestrate.run.arrays import array_values, check_whole_arrays, element_pairs
 from orchestrate.run.checks import (
     BINARY,
@@ -33,6 +35,7 @@ from orchestrate.run.checks import (
     binary_value,
     check_capabilities,
     check_clocked_inputs,
+    check_exact_stimulus,
     check_result_size,
     declared_variables,
     settable_value,
@@ -52,7 +55,6 @@ from orchestrate.scenario.stimuli import (
 )
 
 TIME_TOL = 1e-9
-_WIDEST = {"Real": "Float64", "Integer": "Int32"}
 
 
 @dataclass
@@ -329,12 +331,14 @@ def _connections(scenario: Scenario, instances: dict[str, InstanceDef]) -> list[
                 if not model.moves(var):
                     raise UserError(f"connection {text!r}: {ref} is {model.not_moved(var)}", where,
                                     "remove the connection")
-            if sv.type != dv.type:
+            integers = integer_range(sv) is not None and integer_range(dv) is not None
+            if sv.type != dv.type and not integers:
                 raise UserError(f"connection {text!r}: {src} is {sv.type} but {dst} is "
-                                f"{dv.type}", where, "connect variables of the same type")
+                                f"{dv.type}", where, "connect variables of the same type (or "
+                                "an integer to an integer input that holds its values)")
             if not holds(dv, sv):
-                raise UserError(f"connection {text!r}: {dst} ({dv.fmi_type}) cannot hold every "
-                                f"value of {src} ({sv.fmi_type or _WIDEST[sv.type]})", where,
+                raise UserError(f"connection {text!r}: {dst} ({type_label(dv)}) cannot hold "
+                                f"every value of {src} ({type_label(sv)})", where,
                                 "connect variables whose types hold the same values, or a "
                                 "narrower source to a wider input")
             if sv.unit != dv.unit:
@@ -382,6 +386,9 @@ def _stimuli(scenario: Scenario, instances: dict[str, InstanceDef],
             except TableError as exc:
                 raise UserError(f"{role}: {exc.message}", scenario.where(
                     "stimuli", target, "file"), exc.fix) from None
+        if var.type in WIDE:
+            check_exact_stimulus(var, declared_variables(model)[var.name], spec, table, role,
+                                 lambda field, t=target: scenario.where("stimuli", t, field))
         out.append(StimulusDef(ref, var, spec, table, where))
     return out
 
@@ -423,7 +430,11 @@ def _default_record(instances: Mapping[str, InstanceDef], set_inputs: set[VarRef
     for name, inst in instances.items():
         for var in inst.model.variables.values():
             ref = VarRef(name, var.name)
-            if inst.model.moves(var) and (var.causality == "output" or ref in set_inputs):
+            if not inst.model.moves(var):
+                continue
+            # a wide integer output is recorded when output.record names it: the default
+            # recording of a scenario stays as before they were recorded at all
+            if ref in set_inputs or (var.causality == "output" and var.type not in WIDE):
                 refs.append(ref)
     return refs
 

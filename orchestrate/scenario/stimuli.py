@@ -5,6 +5,10 @@ The master samples a stimulus at the start t_k of each communication step and ho
 value over [t_k, t_k+1) (zero-order hold). Switching times are compared with a tolerance
 of 1e-9 * max(1, |t_switch|), so a step at 15 s switches at k = 1500 with step 0.01 s even
 though 1500 * 0.01 is not exactly 15 in floating point. docs/scenario.md gives the formulas.
+
+An integer written in a stimulus stays an integer (``Number``): the stimuli whose values are
+the written ones (constant, step, square, a table held) also give them exactly (``exact``),
+as the FMI 3.0 UInt32, Int64 and UInt64 inputs take them; ``evaluate`` gives floats.
 """
 
 from __future__ import annotations
@@ -24,6 +28,9 @@ from orchestrate.scenario.schema_errors import Strict
 
 FloatArray = NDArray[np.float64]
 REL_TOL = 1e-9
+Number = float | int      # an integer as written, exactly (a float is a float)
+Written = list[tuple[str, float | int | None]]   # a value with where it is written; None:
+                                                 # a table cell that is no integer
 
 
 def tolerance(t: float) -> float:
@@ -36,6 +43,16 @@ class Table:
 
     times: FloatArray
     values: FloatArray
+    integers: tuple[int | None, ...] = ()   # each value exactly when it is an integer
+
+
+def _integer(text: str) -> int | None:
+    """A table cell as an exact integer: written as one (digits), or a float that is one."""
+    try:
+        return int(text)
+    except ValueError:
+        number = float(text)
+        return int(number) if number.is_integer() else None
 
 
 class TableError(Exception):
@@ -85,6 +102,7 @@ def load_table(path: Path, column: str | None, time_column: str | None) -> Table
         v_col = _column(header, column, 0, "column", path)
     times: list[float] = []
     values: list[float] = []
+    integers: list[int | None] = []
     for line, row in enumerate(body, start=2):
         try:
             t, v = float(row[t_col]), float(row[v_col])
@@ -98,7 +116,9 @@ def load_table(path: Path, column: str | None, time_column: str | None) -> Table
                              f"previous row's {times[-1]!r}", "sort the rows by time")
         times.append(t)
         values.append(v)
-    return Table(np.asarray(times, dtype=np.float64), np.asarray(values, dtype=np.float64))
+        integers.append(_integer(row[v_col]))
+    return Table(np.asarray(times, dtype=np.float64), np.asarray(values, dtype=np.float64),
+                 tuple(integers))
 
 
 def _last_at_or_before(table: Table, t: FloatArray) -> NDArray[np.intp]:
@@ -106,10 +126,20 @@ def _last_at_or_before(table: Table, t: FloatArray) -> NDArray[np.intp]:
     return np.searchsorted(table.times, t + eps, side="right") - 1
 
 
+def _held(table: Table, t: FloatArray) -> NDArray[np.intp]:
+    """The row whose value holds at each t (the first before the first row's time)."""
+    return np.clip(_last_at_or_before(table, t), 0, len(table.times) - 1)
+
+
+def _pick(mask: NDArray[np.bool_], yes: Number, no: Number) -> list[Number]:
+    """yes where mask, else no: the written values themselves (exact integers stay so)."""
+    return [yes if m else no for m in mask.tolist()]
+
+
 def _table(interpolation: str, table: Table, t: FloatArray) -> FloatArray:
     idx = _last_at_or_before(table, t)
     n = len(table.times)
-    held = table.values[np.clip(idx, 0, n - 1)]
+    held = table.values[_held(table, t)]
     if interpolation == "hold" or n == 1:
         return held
     inside = (idx >= 0) & (idx < n - 1)
@@ -126,20 +156,35 @@ def _table(interpolation: str, table: Table, t: FloatArray) -> FloatArray:
 
 class ConstantStimulus(Strict):
     type: Literal["constant"]
-    value: float = Field(description="the value (a number)")
+    value: Number = Field(description="the value (a number)")
 
     def evaluate(self, t: FloatArray, table: Table | None = None) -> FloatArray:
-        return np.full(t.shape, self.value)
+        return np.full(t.shape, float(self.value))
+
+    def written(self, table: Table | None = None) -> Written | None:
+        return [("value", self.value)]
+
+    def exact(self, t: FloatArray, table: Table | None = None) -> list[Number]:
+        return [self.value] * len(t)
 
 
 class StepStimulus(Strict):
     type: Literal["step"]
     time: float = Field(description="switching time in seconds")
-    before: float = Field(0.0, description="value before the switching time")
-    after: float = Field(description="value from the switching time on")
+    before: Number = Field(0.0, description="value before the switching time")
+    after: Number = Field(description="value from the switching time on")
+
+    def _switched(self, t: FloatArray) -> NDArray[np.bool_]:
+        return t >= self.time - tolerance(self.time)
 
     def evaluate(self, t: FloatArray, table: Table | None = None) -> FloatArray:
-        return np.where(t >= self.time - tolerance(self.time), self.after, self.before)
+        return np.where(self._switched(t), float(self.after), float(self.before))
+
+    def written(self, table: Table | None = None) -> Written | None:
+        return [("before", self.before), ("after", self.after)]
+
+    def exact(self, t: FloatArray, table: Table | None = None) -> list[Number]:
+        return _pick(self._switched(t), self.after, self.before)
 
 
 class RampStimulus(Strict):
@@ -157,17 +202,25 @@ class RampStimulus(Strict):
 class SquareStimulus(Strict):
     type: Literal["square"]
     period: float = Field(gt=0, description="period in seconds (> 0)")
-    first: float = Field(description="value in the first part of each period")
-    second: float = Field(description="value in the second part of each period")
+    first: Number = Field(description="value in the first part of each period")
+    second: Number = Field(description="value in the second part of each period")
     duty: float = Field(0.5, gt=0, lt=1, description="fraction of the period spent at "
                                                      "`first` (in (0, 1))")
     time: float = Field(0.0, description="time the first period starts; `first` before it")
 
-    def evaluate(self, t: FloatArray, table: Table | None = None) -> FloatArray:
+    def _in_first(self, t: FloatArray) -> NDArray[np.bool_]:
         x = (t - self.time) / self.period
         frac = x - np.floor(x + REL_TOL)
-        value = np.where(frac < self.duty - REL_TOL, self.first, self.second)
-        return np.where(t < self.time - tolerance(self.time), self.first, value)
+        return np.where(t < self.time - tolerance(self.time), True, frac < self.duty - REL_TOL)
+
+    def evaluate(self, t: FloatArray, table: Table | None = None) -> FloatArray:
+        return np.where(self._in_first(t), float(self.first), float(self.second))
+
+    def written(self, table: Table | None = None) -> Written | None:
+        return [("first", self.first), ("second", self.second)]
+
+    def exact(self, t: FloatArray, table: Table | None = None) -> list[Number]:
+        return _pick(self._in_first(t), self.first, self.second)
 
 
 class SineStimulus(Strict):
@@ -200,6 +253,15 @@ class TableStimulus(Strict):
             raise ValueError("a table stimulus needs its table")
         return _table(self.interpolation, table, t)
 
+    def written(self, table: Table | None = None) -> Written | None:
+        if self.interpolation != "hold" or table is None:
+            return None
+        return [(f"data row {i + 2}", v) for i, v in enumerate(table.integers)]
+
+    def exact(self, t: FloatArray, table: Table | None = None) -> list[Number]:
+        assert table is not None
+        return [table.integers[i] or 0 for i in _held(table, t).tolist()]
+
 
 # ---- the types, listed once ---------------------------------------------------------------------
 
@@ -223,3 +285,17 @@ Stimulus = Annotated[StimulusSpec, Field(discriminator="type"), BeforeValidator(
 def evaluate(spec: StimulusSpec, t: FloatArray, table: Table | None = None) -> FloatArray:
     """The stimulus at the times t (a 1-D array)."""
     return spec.evaluate(t, table)
+
+
+def written(spec: StimulusSpec, table: Table | None = None) -> Written | None:
+    """The values a stimulus takes, each with where it is written (a field, a table's data
+    row), when it takes no others; None for one whose values lie between them (ramp, sine,
+    a table interpolated linearly)."""
+    method = getattr(spec, "written", None)
+    return None if method is None else method(table)
+
+
+def exact(spec: StimulusSpec, t: FloatArray, table: Table | None = None) -> list[Number]:
+    """The stimulus at the times t as written (integers exactly); for the stimuli that
+    ``written`` lists."""
+    return spec.exact(t, table)  # type: ignore[union-attr]

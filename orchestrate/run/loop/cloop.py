@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.run.algorithms import emit_macro_step
+from orchestrate.run.buses import KINDS
 from orchestrate.run.loop.ccompile import library
 from orchestrate.run.loop.csource import CLoopWriter
 from orchestrate.run.loop.loopsource import Recovery, StepFailed, run_chunks
@@ -54,21 +55,21 @@ typedef void (*Fn)(void);
 
 int orchestrate_steps(long long k0, long long k1, void *const *ptr, const Fn *fn,
                       const double *dp, const long long *ip, double *real, int *ints,
-                      const double *stim_real, const int *stim_int, long long *info,
-                      long long *warn);
+                      long long *wide, const double *stim_real, const int *stim_int,
+                      const long long *stim_wide, long long *info, long long *warn);
 
 int orchestrate_steps(long long k0, long long k1, void *const *ptr, const Fn *fn,
                       const double *dp, const long long *ip, double *real, int *ints,
-                      const double *stim_real, const int *stim_int, long long *info,
-                      long long *warn)
+                      long long *wide, const double *stim_real, const int *stim_int,
+                      const long long *stim_wide, long long *info, long long *warn)
 {{
     const double start = dp[0], h = dp[1];
     const long long n_steps = ip[0];
 {declarations}
     long long k;
     int s;
-    (void)ptr; (void)fn; (void)real; (void)ints; (void)stim_real; (void)stim_int;
-    (void)n_steps;
+    (void)ptr; (void)fn; (void)real; (void)ints; (void)wide; (void)stim_real; (void)stim_int;
+    (void)stim_wide; (void)n_steps;
     for (k = k0; k < k1; k++) {{
         const double t = start + (double)k * h;
         const long long j = k - k0;
@@ -110,7 +111,7 @@ class CompiledLoop:
         self.source, w = generate(plan)
         fn = library(self.source).orchestrate_steps
         fn.restype = ctypes.c_int
-        fn.argtypes = [ctypes.c_longlong, ctypes.c_longlong, *([ctypes.c_void_p] * 10)]
+        fn.argtypes = [ctypes.c_longlong, ctypes.c_longlong, *([ctypes.c_void_p] * 12)]
         self._fn = fn
         a = w.args
         system = plan.system
@@ -124,7 +125,7 @@ class CompiledLoop:
         self._ip = _array(ctypes.c_longlong, [system.n_steps, *a.longs])
         self._keep = a.keep
         whole = plan.recorder.whole
-        self._buses = (int(whole["real"].ctypes.data), int(whole["int"].ctypes.data))
+        self._buses = tuple(int(whole[kind].ctypes.data) for kind in KINDS)
         self.chunk = CHUNK_FIRST
 
     def steps(self, k0: int, k1: int, adapt: bool = False) -> None:
@@ -134,7 +135,7 @@ class CompiledLoop:
         stimuli = self.plan.stimuli
         blocks: list[NDArray[np.generic] | None] = [
             stimuli.block(kind, k0, k1) if stimuli.by_kind.get(kind) else None
-            for kind in ("real", "int")]
+            for kind in KINDS]
         self.info[0] = k0
         wall = time.perf_counter()
         try:

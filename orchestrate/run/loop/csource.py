@@ -10,8 +10,9 @@ from the instance's version module, ``Instance.version``), step sizes (``dp``) a
 indices (``ip``). So one source, and one compiled library, serves every run of a system.
 
 Names in the generated code: ``k`` the macro-step index, ``j`` its position in the chunk,
-``real`` / ``ints`` the Real and Integer/Boolean bus (output bus, then input bus),
-``stim_real`` / ``stim_int`` the chunk's stimuli (a row per macro step), ``t`` the start of
+``real`` / ``ints`` / ``wide`` the Real, Integer/Boolean and wide-integer bus (output bus,
+then input bus), ``stim_real`` / ``stim_int`` / ``stim_wide`` the chunk's stimuli (a row per
+macro step), ``t`` the start of
 the step, ``s`` the status of the last FMI call, ``warn`` per call site the Warnings it
 returned in the chunk.
 """
@@ -27,11 +28,13 @@ from orchestrate.fmi.names import FAILED_ABOVE
 from orchestrate.run.plan import Plan
 from orchestrate.run.recorder import PRE
 
-_BUS = {"real": "real", "int": "ints"}
+_BUS = {"real": "real", "int": "ints", "wide": "wide"}
 _SCRATCH = {ctypes.c_bool: "_Bool", ctypes.c_float: "float", ctypes.c_int8: "signed char",
             ctypes.c_uint8: "unsigned char", ctypes.c_int16: "short",
             ctypes.c_uint16: "unsigned short",
             ctypes.c_int64: "long long"}   # the C element type of a call's array
+# (a UInt32 call's array is of ctypes.c_uint32, which is ctypes.c_uint: bound as the
+# value-reference arrays are, writable)
 
 
 def _address(value: object) -> int:
@@ -102,9 +105,9 @@ class CLoopWriter:
             args.declare(f"char *const {name} = (char *)ptr[{len(args.pointers)}];")
             args.pointers.append(int(value.ctypes.data))
             expr = name
-        elif isinstance(value, ctypes.Array) and value._type_ is ctypes.c_uint:  # references
-            args.declare(f"const unsigned int *const {name} = "
-                         f"(const unsigned int *)ptr[{len(args.pointers)}];")
+        elif isinstance(value, ctypes.Array) and value._type_ is ctypes.c_uint:
+            # value references, or the values of a UInt32 call (c_uint32 is c_uint)
+            args.declare(f"unsigned int *const {name} = (unsigned int *)ptr[{len(args.pointers)}];")
             args.pointers.append(ctypes.addressof(value))
             expr = name
         elif isinstance(value, ctypes.Array) and value._type_ in _SCRATCH:  # a call's values

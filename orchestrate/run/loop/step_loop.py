@@ -25,6 +25,7 @@ from typing import Any
 
 from orchestrate.fmi.instance import C_TRUE
 from orchestrate.run.algorithms import emit_macro_step
+from orchestrate.run.buses import KINDS
 from orchestrate.run.loop.ccompile import CompileError
 from orchestrate.run.loop.cloop import CompiledLoop
 from orchestrate.run.loop.loopsource import (
@@ -71,7 +72,7 @@ def compile_loop(plan: Plan) -> Loop:
     """Generate, compile and return the step loop of the plan."""
     system = plan.system
     w = LoopWriter()
-    for kind in ("real", "int"):
+    for kind in KINDS:
         w.bind(f"OUT_{kind}", plan.c_buses[(PRE, kind)])
         w.bind(f"IN_{kind}", plan.c_buses[(POST, kind)])
     body = w.part()

@@ -6,6 +6,9 @@
  *   w32 (UInt32), w64 (Int64), wu64 (UInt64) parameters   d32, d64: w32, w64 as Float64;
  *                                           m64 = w64 % 1000003, mu64 = wu64 % 1000003 (C's
  *                                           %, Int32 outputs)
+ *   o32, o64, ou64 = w32, w64, wu64         (UInt32, Int64, UInt64 outputs)
+ *   u32, i64, u64 (UInt32, Int64, UInt64 inputs, start 0)
+ *   y32, y64, yu64 = u32, i64, u64          (outputs, direct feedthrough: exactly the input)
  * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +24,9 @@ typedef struct {
     fmi3UInt32 w32;
     fmi3Int64 w64;
     fmi3UInt64 wu64;
+    fmi3UInt32 u32;
+    fmi3Int64 i64;
+    fmi3UInt64 u64;
 } Values3;
 
 static void defaults(Values3 *v)
@@ -32,6 +38,9 @@ static void defaults(Values3 *v)
     v->w32 = 7;
     v->w64 = -7;
     v->wu64 = 7;
+    v->u32 = 0;
+    v->i64 = 0;
+    v->u64 = 0;
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -155,10 +164,13 @@ fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], s
         return fmi3Error;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] != 5) {
+        if (vr[i] == 5) {
+            ((Values3 *)instance)->w32 = values[i];
+        } else if (vr[i] == 12) {
+            ((Values3 *)instance)->u32 = values[i];
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->w32 = values[i];
     }
     return fmi3OK;
 }
@@ -171,10 +183,13 @@ fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], si
         return fmi3Error;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] != 6) {
+        if (vr[i] == 6) {
+            ((Values3 *)instance)->w64 = values[i];
+        } else if (vr[i] == 13) {
+            ((Values3 *)instance)->i64 = values[i];
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->w64 = values[i];
     }
     return fmi3OK;
 }
@@ -187,10 +202,67 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], s
         return fmi3Error;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] != 7) {
+        if (vr[i] == 7) {
+            ((Values3 *)instance)->wu64 = values[i];
+        } else if (vr[i] == 14) {
+            ((Values3 *)instance)->u64 = values[i];
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->wu64 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt32 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 5: case 18: values[i] = v->w32; break;
+        case 12: case 15: values[i] = v->u32; break;
+        default: return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        fmi3Int64 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 6: case 19: values[i] = v->w64; break;
+        case 13: case 16: values[i] = v->i64; break;
+        default: return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt64 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 7: case 20: values[i] = v->wu64; break;
+        case 14: case 17: values[i] = v->u64; break;
+        default: return fmi3Error;
+        }
     }
     return fmi3OK;
 }

@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- Test-only FMI 3.0 FMU with Binary, UInt32, Int64 and UInt64 parameters (tests/data/orchestrate/fmi3/values3.c). -->
+<!-- Test-only FMI 3.0 FMU with Binary, UInt32, Int64 and UInt64 parameters, UInt32, Int64 and UInt64 inputs passed to outputs (tests/data/orchestrate/fmi3/values3.c). -->
 <fmiModelDescription fmiVersion="3.0" modelName="Values3"
   instantiationToken="{3f1c2a10-0000-4000-8000-values3fmi30}"
-  description="Test FMU: a Binary parameter and its length, byte sum and first byte; UInt32, Int64, UInt64 parameters"
+  description="Test FMU: a Binary parameter and its length, byte sum and first byte; UInt32, Int64, UInt64 parameters, inputs and outputs"
   generationTool="hand-written" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="Values3" canHandleVariableCommunicationStepSize="true"/>
   <ModelVariables>
@@ -20,6 +20,15 @@
     <Float64 name="d64" valueReference="9" causality="output" variability="discrete"/>
     <Int32 name="m64" valueReference="10" causality="output" variability="discrete"/>
     <Int32 name="mu64" valueReference="11" causality="output" variability="discrete"/>
+    <UInt32 name="u32" valueReference="12" causality="input" variability="discrete" start="0"/>
+    <Int64 name="i64" valueReference="13" causality="input" variability="discrete" start="0"/>
+    <UInt64 name="u64" valueReference="14" causality="input" variability="discrete" start="0"/>
+    <UInt32 name="y32" valueReference="15" causality="output" variability="discrete"/>
+    <Int64 name="y64" valueReference="16" causality="output" variability="discrete"/>
+    <UInt64 name="yu64" valueReference="17" causality="output" variability="discrete"/>
+    <UInt32 name="o32" valueReference="18" causality="output" variability="discrete"/>
+    <Int64 name="o64" valueReference="19" causality="output" variability="discrete"/>
+    <UInt64 name="ou64" valueReference="20" causality="output" variability="discrete"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>
@@ -29,5 +38,11 @@
     <Output valueReference="9" dependencies=""/>
     <Output valueReference="10" dependencies=""/>
     <Output valueReference="11" dependencies=""/>
+    <Output valueReference="15" dependencies="12"/>
+    <Output valueReference="16" dependencies="13"/>
+    <Output valueReference="17" dependencies="14"/>
+    <Output valueReference="18" dependencies=""/>
+    <Output valueReference="19" dependencies=""/>
+    <Output valueReference="20" dependencies=""/>
   </ModelStructure>
 </fmiModelDescription>
