@@ -135,29 +135,27 @@ def check_value(d: Declared, value: Value, ref: str, where: Location | None) -> 
 
 
 def check_exact_stimulus(var: Variable, d: Declared, spec: StimulusSpec, table: Table | None,
-                         role: str, where: Callable[[str], Location | None]) -> None:
-    """UserError unless the stimulus of the wide integer input var gives exact integers in
-    its declared range. where(field): the place of a field of the stimulus (its table file's
-    data rows are named in the message)."""
+                         ref: str, role: str, where: Callable[[str], Location | None]) -> None:
+    """UserError unless the stimulus (role) of the wide integer input ref (var) gives exact
+    integers in its declared range. where(field): the place of a field of the stimulus (a
+    table's data rows are named in the message, at its file: field)."""
     values = written(spec, table)
     fix = ("use a constant, step or square stimulus, or a table with interpolation: hold, "
            "with integer values")
     if values is None:
         how = ("a table interpolated linearly" if isinstance(spec, TableStimulus)
                else f"a {spec.type} stimulus")
-        raise UserError(f"{role}: {var.name} is a {var.type} input, which takes exact "
-                        f"integers; {how} gives values between the written ones",
-                        where("type"), fix)
+        raise UserError(f"{role}: {ref} is a {var.type} input, which takes exact integers; "
+                        f"{how} gives values between the written ones", where("type"), fix)
+    in_table = isinstance(spec, TableStimulus)
     for place, value in values:
-        in_table = isinstance(spec, TableStimulus)
         at = where("file" if in_table else place)
-        text = f"{role}: {var.name}, {place}" if not in_table else (
-            f"{role}: table file {getattr(spec, 'file', '')}, {place}")
-        if value is None or isinstance(value, bool) or (
-                isinstance(value, float) and not value.is_integer()):
-            raise UserError(f"{text}: {'the value' if value is None else repr(value)} is no "
-                            f"integer; {var.name} is a {var.type} input", at, fix)
-        check_value(d, int(value), text, at)
+        text = (f"{role} ({place})" if not in_table
+                else f"{role}: table file {getattr(spec, 'file', '')}, {place}")
+        if isinstance(value, bool) or (isinstance(value, float) and not value.is_integer()):
+            raise UserError(f"{text}: {value!r} is no integer; {ref} is a {var.type} input",
+                            at, fix)
+        check_value(d, int(value), f"{text}: {ref}", at)
 
 
 # ---- capabilities -----------------------------------------------------------------------------

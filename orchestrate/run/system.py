@@ -387,7 +387,8 @@ def _stimuli(scenario: Scenario, instances: dict[str, InstanceDef],
                 raise UserError(f"{role}: {exc.message}", scenario.where(
                     "stimuli", target, "file"), exc.fix) from None
         if var.type in WIDE:
-            check_exact_stimulus(var, declared_variables(model)[var.name], spec, table, role,
+            check_exact_stimulus(var, declared_variables(model)[var.name], spec, table,
+                                 str(ref), role,
                                  lambda field, t=target: scenario.where("stimuli", t, field))
         out.append(StimulusDef(ref, var, spec, table, where))
     return out

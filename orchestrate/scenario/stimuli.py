@@ -29,8 +29,7 @@ from orchestrate.scenario.schema_errors import Strict
 FloatArray = NDArray[np.float64]
 REL_TOL = 1e-9
 Number = float | int      # an integer as written, exactly (a float is a float)
-Written = list[tuple[str, float | int | None]]   # a value with where it is written; None:
-                                                 # a table cell that is no integer
+Written = list[tuple[str, Number]]   # each value with where it is written
 
 
 def tolerance(t: float) -> float:
@@ -256,7 +255,8 @@ class TableStimulus(Strict):
     def written(self, table: Table | None = None) -> Written | None:
         if self.interpolation != "hold" or table is None:
             return None
-        return [(f"data row {i + 2}", v) for i, v in enumerate(table.integers)]
+        return [(f"data row {i + 2}", float(table.values[i]) if v is None else v)
+                for i, v in enumerate(table.integers)]
 
     def exact(self, t: FloatArray, table: Table | None = None) -> list[Number]:
         assert table is not None

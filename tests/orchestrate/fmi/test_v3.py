@@ -61,7 +61,8 @@ def test_the_description_of_an_fmi3_fmu_is_version_free(gain3):
     types = {v.name: v.type for v in model.variables.values()}
     assert types["u"] == "Real" and types["ni"] == "Integer" and types["bi"] == "Boolean"
     assert types["big"] == "Int64" and types["label"] == "String"
-    assert model.moves(model.variables["bo"]) and not model.moves(model.variables["big"])
+    assert model.moves(model.variables["bo"]) and model.moves(model.variables["big"])
+    assert not model.moves(model.variables["label"])
     assert model.capabilities is not None and model.capabilities.can_get_and_set_state
     assert model.depends["y"] == ("u",) and model.depends["x"] == ()
 
@@ -153,11 +154,14 @@ def test_a_discarded_fmi3_step_is_rolled_back_and_retried(gain3, tmp_path):
 
 def test_what_the_master_does_not_move_of_an_fmi3_fmu_is_refused_by_name(gain3, tmp_path):
     base = _alone(gain3)
-    with pytest.raises(UserError, match=r"g\.big is a Int64 variable of an FMI 3\.0 FMU"):
-        scenario = scenario_from_dict({**base, "output": {"record": ["g.big"]}},
+    with pytest.raises(UserError, match=r"g\.label is a String variable; String variables "
+                                        r"are never recorded"):
+        scenario = scenario_from_dict({**base, "output": {"record": ["g.label"]}},
                                       base_dir=tmp_path)
         run_scenario(scenario)
-    # the default recording leaves it out; a Boolean start value is set (fmi3SetBoolean)
+    # the default recording leaves out the Int64 output big (a wide integer output is
+    # recorded when output.record names it; Gain3's get of it is a stub that fails) and the
+    # String; a Boolean start value is set (fmi3SetBoolean)
     stimuli = {k: v for k, v in base["stimuli"].items() if k != "g.bi"}
     ok = run_scenario(scenario_from_dict(
         {**base, "stimuli": stimuli, "fmus": {"g": {"path": str(gain3), "start": {"bi": True}}},
