@@ -3,13 +3,16 @@ all three (``orchestrate plot`` reads any of them).
 
 - ``csv``: the FMI cross-check layout (orchestrate.run.recorder.write_csv); the units are in the
   ``<name>.json`` written next to it.
-- ``parquet`` (pyarrow): one column per signal with its numpy type (float64, int32, bool);
-  each field's metadata holds ``unit``, ``causality`` and ``type``.
+- ``parquet`` (pyarrow): one column per signal with its numpy type (float64, int32, bool;
+  the FMI 3.0 UInt32, Int64, UInt64 as uint32, int64, uint64, exactly); each field's
+  metadata holds ``unit``, ``causality`` and ``type``.
 - ``mat`` (scipy.io.savemat, MATLAB 5 format): ``time`` and one struct per instance, so MATLAB
   reads ``r = load('closed_loop.mat'); plot(r.time, r.heli.theta)``; the struct
   ``orchestrate`` holds ``names`` (the column names), ``fields`` (``heli.theta``: the struct
   field a column is stored in, which differs from the variable name only where that is not a
-  MATLAB identifier), ``units``, ``causalities`` and ``types``.
+  MATLAB identifier), ``units``, ``causalities`` and ``types``. Integer columns keep their
+  numpy type (int32; uint32, int64, uint64: MATLAB's integer classes, exactly), Booleans are
+  uint8.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Results: rows recorded as copies of the value buses, turned into a numpy structured array
 at the end, and the CSV in the FMI cross-check layout (header ``"time","inst.var",...``; time
 first; values with full precision: the shortest repr that reads back to the same double;
-Booleans as 0/1).
+integers in decimal digits, exactly (the 64-bit ones too); Booleans as 0/1).
 
 A row at time t_k holds the outputs at t_k (the output bus before the step from t_k) and the
 inputs the master set for the step from t_k (the input bus after it set them): each input

@@ -200,3 +200,16 @@ def test_an_out_of_range_stimulus_exits_2_naming_its_place(values3, tmp_path):
     text = result.stderr + result.stdout
     assert result.returncode == 2 and "Traceback" not in text
     assert "s.yaml:4:" in text and "v.u32 = -3 is outside the range the FMU declares" in text
+
+
+def test_wide_arrays_are_connected_element_by_element_exactly(values3, tmp_path):
+    data = {"fmus": {"g": {"path": str(values3)}, "h": {"path": str(values3)}},
+            "connections": ["g.ao -> h.ai", "g.ao[2] -> h.i64"],
+            "stimuli": {"g.ai[1]": I64_MIN, "g.ai[2]": BEYOND_DOUBLE},
+            "experiment": {"stop": 0.02, "step": H},
+            "output": {"record": ["g.ai*", "h.ao*", "h.y64"]}}
+    cols = _csv(_both(data, tmp_path, "arrays").csv)
+    # by hand: ao = ai got and set as whole arrays (one value reference, two values)
+    assert cols["g.ai[1]"] == cols["h.ao[1]"] == _texts(I64_MIN, I64_MIN, I64_MIN)
+    assert cols["g.ai[2]"] == cols["h.ao[2]"] == _texts(*[BEYOND_DOUBLE] * 3)
+    assert cols["h.y64"] == _texts(*[BEYOND_DOUBLE] * 3)

@@ -9,6 +9,7 @@
  *   o32, o64, ou64 = w32, w64, wu64         (UInt32, Int64, UInt64 outputs)
  *   u32, i64, u64 (UInt32, Int64, UInt64 inputs, start 0)
  *   y32, y64, yu64 = u32, i64, u64          (outputs, direct feedthrough: exactly the input)
+ *   ai (Int64 input array of 2, start 0)    ao = ai (Int64 output array of 2, feedthrough)
  * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
 #include <stdlib.h>
 #include <string.h>
@@ -27,6 +28,7 @@ typedef struct {
     fmi3UInt32 u32;
     fmi3Int64 i64;
     fmi3UInt64 u64;
+    fmi3Int64 ai[2];
 } Values3;
 
 static void defaults(Values3 *v)
@@ -41,6 +43,7 @@ static void defaults(Values3 *v)
     v->u32 = 0;
     v->i64 = 0;
     v->u64 = 0;
+    v->ai[0] = v->ai[1] = 0;
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -178,20 +181,19 @@ fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], s
 fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         const fmi3Int64 values[], size_t nValues)
 {
-    size_t i;
-    if (nValues != n) {
-        return fmi3Error;
-    }
+    Values3 *v = (Values3 *)instance;
+    size_t i, j = 0;
     for (i = 0; i < n; i++) {
-        if (vr[i] == 6) {
-            ((Values3 *)instance)->w64 = values[i];
-        } else if (vr[i] == 13) {
-            ((Values3 *)instance)->i64 = values[i];
+        if ((vr[i] == 6 || vr[i] == 13) && j < nValues) {
+            *(vr[i] == 6 ? &v->w64 : &v->i64) = values[j++];
+        } else if (vr[i] == 21 && j + 2 <= nValues) {
+            v->ai[0] = values[j++];
+            v->ai[1] = values[j++];
         } else {
             return fmi3Error;
         }
     }
-    return fmi3OK;
+    return j == nValues ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
@@ -235,18 +237,20 @@ fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], si
                         fmi3Int64 values[], size_t nValues)
 {
     Values3 *v = (Values3 *)instance;
-    size_t i;
-    if (nValues != n) {
-        return fmi3Error;
-    }
+    size_t i, j = 0;
     for (i = 0; i < n; i++) {
-        switch (vr[i]) {
-        case 6: case 19: values[i] = v->w64; break;
-        case 13: case 16: values[i] = v->i64; break;
-        default: return fmi3Error;
+        if ((vr[i] == 6 || vr[i] == 19) && j < nValues) {
+            values[j++] = v->w64;
+        } else if ((vr[i] == 13 || vr[i] == 16) && j < nValues) {
+            values[j++] = v->i64;
+        } else if ((vr[i] == 21 || vr[i] == 22) && j + 2 <= nValues) {
+            values[j++] = v->ai[0];
+            values[j++] = v->ai[1];
+        } else {
+            return fmi3Error;
         }
     }
-    return fmi3OK;
+    return j == nValues ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,

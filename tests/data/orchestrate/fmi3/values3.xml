@@ -29,6 +29,12 @@
     <UInt32 name="o32" valueReference="18" causality="output" variability="discrete"/>
     <Int64 name="o64" valueReference="19" causality="output" variability="discrete"/>
     <UInt64 name="ou64" valueReference="20" causality="output" variability="discrete"/>
+    <Int64 name="ai" valueReference="21" causality="input" variability="discrete" start="0">
+      <Dimension start="2"/>
+    </Int64>
+    <Int64 name="ao" valueReference="22" causality="output" variability="discrete">
+      <Dimension start="2"/>
+    </Int64>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="2" dependencies=""/>
@@ -44,5 +50,6 @@
     <Output valueReference="18" dependencies=""/>
     <Output valueReference="19" dependencies=""/>
     <Output valueReference="20" dependencies=""/>
+    <Output valueReference="22" dependencies="21"/>
   </ModelStructure>
 </fmiModelDescription>
