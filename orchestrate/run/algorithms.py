@@ -22,7 +22,8 @@ step: per instance the copies of its inputs and its set calls (one per type), it
 get calls, each guarded by the instance's step multiple, in the algorithm's order.
 Values move between ctypes views of the buses one by one; sets of more than COPY_LIMIT
 values gather them from the output bus with one ``ndarray.take`` (stimuli among them are
-then staged into the output bus first, staging.py).
+then staged into the output bus first, staging.py), unless some come from another bus (a
+wide input connected to an Int32 output: one by one, as C converts int to long long).
 """
 
 from __future__ import annotations

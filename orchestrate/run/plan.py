@@ -110,9 +110,6 @@ class GetCall(NamedTuple):
                 if self.counted else (component, self.vrs, self.n, self.pointer))
 
 
-_bus = bus_kind
-
-
 @dataclass
 class InstancePlan:
     index: int
@@ -203,12 +200,12 @@ class _Layout:
     stim_slot: dict[VarRef, int] = field(default_factory=dict)
 
     def take_out(self, ref: VarRef, kind: str) -> None:
-        self.out_slot[ref] = self.out_size[_bus(kind)]
-        self.out_size[_bus(kind)] += 1
+        self.out_slot[ref] = self.out_size[bus_kind(kind)]
+        self.out_size[bus_kind(kind)] += 1
 
     def take_in(self, ref: VarRef, kind: str) -> None:
-        self.in_slot[ref] = self.in_size[_bus(kind)]
-        self.in_size[_bus(kind)] += 1
+        self.in_slot[ref] = self.in_size[bus_kind(kind)]
+        self.in_size[bus_kind(kind)] += 1
 
 
 def _layout(system: System) -> _Layout:
@@ -237,8 +234,8 @@ def _layout(system: System) -> _Layout:
             for var in lay.sets[name][kind]:
                 lay.take_in(VarRef(name, var.name), kind)
     for s in system.stimuli:
-        lay.stim_slot[s.target] = lay.out_size[_bus(s.variable.type)]
-        lay.out_size[_bus(s.variable.type)] += 1
+        lay.stim_slot[s.target] = lay.out_size[bus_kind(s.variable.type)]
+        lay.out_size[bus_kind(s.variable.type)] += 1
     return lay
 
 
@@ -246,8 +243,8 @@ def _source_slot(system: System, lay: _Layout, ref: VarRef) -> tuple[str, int]:
     """The bus kind and output-bus slot an input set by the master is gathered from."""
     driver: Connection | StimulusDef = system.inputs_set[ref]
     if isinstance(driver, StimulusDef):
-        return _bus(driver.variable.type), lay.stim_slot[ref]
-    return _bus(_group(system.variable(driver.src))), lay.out_slot[driver.src]
+        return bus_kind(driver.variable.type), lay.stim_slot[ref]
+    return bus_kind(_group(system.variable(driver.src))), lay.out_slot[driver.src]
 
 
 def _scratch(slave: Instance, kind: str, n: int) -> ctypes.Array[ctypes.c_bool] | None:
@@ -280,7 +277,7 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
             continue
         refs = [VarRef(name, v.name) for v in variables]
         lo = lay.in_slot[refs[0]]
-        bus_in = buses[(POST, _bus(kind))]
+        bus_in = buses[(POST, bus_kind(kind))]
         located = [_source_slot(system, lay, r) for r in refs]
         sources = tuple(slot for _, slot in located)
         source_kinds = tuple(k for k, _ in located)
@@ -292,10 +289,10 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
             vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
             values=None if len(vrs) == len(refs) else ctypes.c_size_t(len(refs)),
             pointer=_pointer(bus_in, lo) if scratch is None else _address(scratch),
-            kind=_bus(kind), lo=lo, sources=sources,
+            kind=bus_kind(kind), lo=lo, sources=sources,
             source_index=np.array(sources, dtype=np.intp), target=bus_in[lo:lo + len(refs)],
             counted=slave.version.values_counted, scratch=scratch,
-            source_kinds=() if all(k == _bus(kind) for k in source_kinds) else source_kinds))
+            source_kinds=() if all(k == bus_kind(kind) for k in source_kinds) else source_kinds))
     return tuple(calls)
 
 
@@ -314,10 +311,10 @@ def _get_calls(lay: _Layout, name: str, slave: Instance,
             name=raw.name, function=raw.function,
             vrs=(ctypes.c_uint * len(vrs))(*vrs), n=ctypes.c_size_t(len(vrs)),
             values=None if len(vrs) == len(variables) else ctypes.c_size_t(len(variables)),
-            pointer=(_pointer(buses[(PRE, _bus(kind))], lo) if scratch is None
+            pointer=(_pointer(buses[(PRE, bus_kind(kind))], lo) if scratch is None
                      else _address(scratch)),
-            counted=slave.version.values_counted, scratch=scratch, kind=_bus(kind), lo=lo,
-            target=buses[(PRE, _bus(kind))][lo:lo + len(variables)]))
+            counted=slave.version.values_counted, scratch=scratch, kind=bus_kind(kind), lo=lo,
+            target=buses[(PRE, bus_kind(kind))][lo:lo + len(variables)]))
     return tuple(calls)
 
 
@@ -366,7 +363,7 @@ def _stimuli(system: System, lay: _Layout,
              buses: dict[tuple[str, str], NDArray[np.generic]]) -> Stimuli:
     by_kind: dict[str, list[StimulusDef]] = {"real": [], "int": [], "wide": []}
     for s in sorted(system.stimuli, key=lambda s: lay.stim_slot[s.target]):
-        by_kind[_bus(s.variable.type)].append(s)
+        by_kind[bus_kind(s.variable.type)].append(s)
     views: dict[str, NDArray[np.generic]] = {}
     for kind, stims in by_kind.items():
         if stims:
@@ -394,10 +391,10 @@ def build_plan(system: System, live: Instances,
         "wide": (max(lay.out_size["wide"], 1), max(lay.in_size["wide"], 1))})
     for ref, slot in lay.out_slot.items():
         var = system.variable(ref)
-        buses[(PRE, _bus(var.type))][slot] = _start(var)
+        buses[(PRE, bus_kind(var.type))][slot] = _start(var)
     for ref, slot in lay.in_slot.items():
         var = system.variable(ref)
-        buses[(POST, _bus(var.type))][slot] = _start(var)
+        buses[(POST, bus_kind(var.type))][slot] = _start(var)
     plans: dict[str, InstancePlan] = {}
     for index, (name, inst) in enumerate(system.instances.items()):
         slave = live.slaves[name]

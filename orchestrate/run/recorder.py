@@ -50,15 +50,15 @@ class Recorder:
     In a run (``times``, ``every`` and ``whole`` given) the recorder writes row 0's outputs
     (``start``), emits its writes into the step loop (``emit_writes``: rows go through the
     arrays ``pre[kind]`` and ``post[kind]``, row r a copy of the output bus / input bus of
-    kind 'real' or 'int', or one whole snapshot row at a time through ``snapshots[kind]``),
-    and completes the rows after the loop (``complete``) or after a stop part-way
-    (``stopped``)."""
+    kind 'real', 'int' or 'wide', or one whole snapshot row at a time through
+    ``snapshots[kind]``), and completes the rows after the loop (``complete``) or after a
+    stop part-way (``stopped``)."""
 
     def __init__(self, columns: Sequence[Column], n_rows: int,
                  buses: dict[tuple[str, str], NDArray[np.generic]], *,
                  times: NDArray[np.float64] | None = None, every: int = 1,
                  whole: dict[str, NDArray[np.generic]] | None = None):
-        """buses: (phase, 'real' | 'int') -> the bus array the columns' slots index.
+        """buses: (phase, 'real' | 'int' | 'wide') -> the bus array the columns' slots index.
         times: the time of each row of a complete run; every: rows are every every-th
         communication point (and the stop); whole: per kind the one array whose halves are
         the output bus and the input bus."""

@@ -8,7 +8,8 @@ when a condition holds), so that the emitters depend on the writer's vocabulary 
 on Python: a writer of C source can sit beside this one and offer the same methods.
 
 Names in the generated code: ``k`` the macro-step index, ``j`` its position in the chunk,
-``OUT_<kind>`` / ``IN_<kind>`` ctypes views of the output and input bus ('real', 'int'),
+``OUT_<kind>`` / ``IN_<kind>`` ctypes views of the output and input bus ('real', 'int',
+'wide'),
 ``S<n>`` the list of stimulus n's values in the chunk, ``t_c`` the c_double time of the
 step's start, ``s`` the status of the last FMI call, ``WARNINGS`` per instance index the
 Counter of its calls that returned Warning.
