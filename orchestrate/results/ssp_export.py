@@ -80,6 +80,20 @@ NOT_EXPORTED = frozenset({"Binary", "UInt32", "Int64", "UInt64"})
 """FMI 3.0 types a scenario sets whose values export-ssp does not carry (yet)."""
 
 
+def _check_connectors(system: System) -> None:
+    """UserError for a connected or stimulated variable of a type no SSP connector that
+    export-ssp writes carries (the FMI 3.0 UInt32, Int64, UInt64)."""
+    ends = [(ref, c.where) for c in system.connections for ref in (c.src, c.dst)]
+    ends += [(s.target, s.where) for s in system.stimuli]
+    for ref, where in ends:
+        var = system.variable(ref)
+        if var.type in NOT_EXPORTED:
+            raise UserError(f"{ref} is a {var.type} variable: it has no SSP connector type "
+                            f"orchestrate writes (Real, Integer, Boolean, String), so its "
+                            f"connection or stimulus cannot be exported", where,
+                            "run the scenario itself rather than an SSP package of it")
+
+
 def _stimulus_start(system: System) -> dict[tuple[str, str], object]:
     """The value each stimulated input gets for the first step (bound in the SSP, so that an
     importer that knows nothing of stimuli starts from it)."""
@@ -148,6 +162,7 @@ def build_ssd(system: System, fmu_sources: Mapping[str, str],
     if scenario.description is not None:
         sys_el.set("description", scenario.description)
 
+    _check_connectors(system)
     start_of_stimulus = _stimulus_start(system)
     used = {(c.src.instance, c.src.variable) for c in system.connections}
     used |= {(c.dst.instance, c.dst.variable) for c in system.connections}

@@ -113,6 +113,19 @@ def test_uint32_int64_uint64_parameters_are_set_exactly(values3, tmp_path):
             "path": str(values3), "parameters": {"w64": 1.5}}}}, base_dir=tmp_path))
 
 
+def test_export_ssp_refuses_wide_integer_connections_and_stimuli(values3, tmp_path):
+    for name, text in (("conn", "connections: [g.y64 -> h.i64]\n"),
+                       ("stim", "stimuli: {g.u64: 5}\n")):
+        scenario = tmp_path / f"{name}.yaml"
+        scenario.write_text(f"fmus:\n  g: {{path: {values3}}}\n  h: {{path: {values3}}}\n"
+                            f"{text}experiment: {{stop: 0.1, step: 0.01}}\n", encoding="utf-8")
+        proc = helpers.cli("export-ssp", str(scenario), "-o", f"{name}.ssp", cwd=tmp_path)
+        out = proc.stderr + proc.stdout
+        assert proc.returncode == 2 and "Traceback" not in out
+        assert f"{name}.yaml:4:" in out and "variable: it has no SSP connector type" in out
+        assert not (tmp_path / f"{name}.ssp").exists()
+
+
 def test_export_ssp_refuses_binary_and_wide_integer_values(values3, tmp_path):
     for name, value in (("blob", "AB"), ("w64", 5)):
         scenario = tmp_path / f"{name}.yaml"
