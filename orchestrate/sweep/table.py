@@ -72,12 +72,14 @@ def have_pyarrow() -> bool:
 
 def write_parquet(path: Path, columns: Sequence[str], rows: Sequence[Sequence[Cell]],
                   types: Mapping[str, str]) -> Path:
-    """The same table as Parquet; types: column -> Real, Integer, Boolean or String."""
+    """The same table as Parquet; types: column -> Real, Integer, Boolean or String (or a
+    swept FMI 3.0 UInt32, Int64, UInt64 parameter's type)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     arrow = {"Real": pa.float64(), "Integer": pa.int64(), "Boolean": pa.bool_(),
-             "String": pa.string()}
+             "String": pa.string(), "UInt32": pa.uint32(), "Int64": pa.int64(),
+             "UInt64": pa.uint64()}
     arrays = []
     for j, name in enumerate(columns):
         values = [row[j] for row in rows]

@@ -213,3 +213,26 @@ def test_wide_arrays_are_connected_element_by_element_exactly(values3, tmp_path)
     assert cols["g.ai[1]"] == cols["h.ao[1]"] == _texts(I64_MIN, I64_MIN, I64_MIN)
     assert cols["g.ai[2]"] == cols["h.ao[2]"] == _texts(*[BEYOND_DOUBLE] * 3)
     assert cols["h.y64"] == _texts(*[BEYOND_DOUBLE] * 3)
+
+
+def test_a_sweep_varies_a_uint64_parameter_exactly(values3, tmp_path):
+    """The sweep's table holds the swept UInt64 values exactly (CSV digits, Parquet uint64);
+    the metric is of an output computed from them by the FMU (mu64 = wu64 % 1000003)."""
+    pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    helpers.write_scenario(tmp_path, {"fmus": {"v": {"path": str(values3)}},
+                                      "experiment": {"stop": 0.02, "step": H},
+                                      "output": {"plot": False}}, "v")
+    (tmp_path / "sw.yaml").write_text(
+        f"base: v.yaml\ngrid:\n  v.wu64: [{U64_MAX}, {BEYOND_DOUBLE}]\nmetrics:\n"
+        "  - {name: m, kind: final_value, signal: v.mu64}\noutput: {plot: false}\n",
+        encoding="utf-8")
+    proc = helpers.cli("sweep", "sw.yaml", "--workers", "0", "--out", "sw", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = (tmp_path / "sw" / "sw.csv").read_text(encoding="utf-8").splitlines()
+    rows = [line.split(",") for line in lines[1:]]
+    assert [r[1] for r in rows] == _texts(U64_MAX, BEYOND_DOUBLE)
+    assert [float(r[2]) for r in rows] == [U64_MAX % 1000003, BEYOND_DOUBLE % 1000003]
+    table = pq.read_table(tmp_path / "sw" / "sw.parquet")
+    assert table.column("v.wu64").to_pylist() == [U64_MAX, BEYOND_DOUBLE]
