@@ -91,7 +91,9 @@ def test_the_default_recording_leaves_wide_outputs_out_and_keeps_the_inputs_set(
     assert not {"v.y64", "v.o64", "v.yu64", "v.y32"} & set(names)
 
 
-def test_a_chain_of_wide_connections_is_exact(values3, tmp_path):
+@pytest.mark.parametrize(("algorithm", "interval", "rows"), [
+    ("gauss-seidel", None, 5), ("jacobi", None, 5), ("gauss-seidel", 2 * H, 3)])
+def test_a_chain_of_wide_connections_is_exact(values3, tmp_path, algorithm, interval, rows):
     data = {"fmus": {"g": {"path": str(values3), "parameters": {"w32": U32_MAX}},
                      "h": {"path": str(values3)}, "k": {"path": str(values3)}},
             "connections": ["g.yu64 -> h.u64",      # UInt64 -> UInt64
@@ -101,17 +103,19 @@ def test_a_chain_of_wide_connections_is_exact(values3, tmp_path):
                             "h.y32 -> k.i64",       # UInt32 -> Int64
                             "g.y32 -> k.u32"],
             "stimuli": {"g.u64": U64_MAX, "g.u32": 0},
-            "experiment": {"stop": 0.03, "step": H},
-            "output": {"record": ["h.u64", "h.i64", "h.u32", "k.yu64", "k.y64", "k.u64"]}}
-    cols = _csv(_both(data, tmp_path, "chain").csv)
-    # by hand (Gauss-Seidel g, h, k: each sees the outputs of this macro step's earlier
-    # instances): every value arrives as it left, blen = 2 (the two bytes of blob)
-    assert cols["h.u64"] == _texts(*[U64_MAX] * 4)
-    assert cols["h.i64"] == _texts(2, 2, 2, 2)
-    assert cols["h.u32"] == _texts(*[U32_MAX] * 4)
-    assert cols["k.u64"] == _texts(*[U64_MAX] * 4)
-    assert cols["k.yu64"] == _texts(*[U64_MAX] * 4)
-    assert cols["k.y64"] == _texts(*[U32_MAX] * 4)
+            "algorithm": algorithm, "experiment": {"stop": 0.04, "step": H},
+            "output": {"interval": interval,
+                       "record": ["h.u64", "h.i64", "h.u32", "k.yu64", "k.y64", "k.u64"]}}
+    cols = _csv(_both(data, tmp_path, f"chain_{algorithm}_{rows}").csv)
+    # by hand: the stimuli are constant and the initialisation (in Gauss-Seidel order in
+    # both algorithms) passes every value on, so each column holds one value throughout:
+    # every value arrives as it left, blen = 2 (the two bytes of blob)
+    assert cols["h.u64"] == _texts(*[U64_MAX] * rows)
+    assert cols["h.i64"] == _texts(*[2] * rows)
+    assert cols["h.u32"] == _texts(*[U32_MAX] * rows)
+    assert cols["k.u64"] == _texts(*[U64_MAX] * rows)
+    assert cols["k.yu64"] == _texts(*[U64_MAX] * rows)
+    assert cols["k.y64"] == _texts(*[U32_MAX] * rows)
 
 
 @pytest.mark.parametrize(("connection", "message"), [
