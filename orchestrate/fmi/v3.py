@@ -17,8 +17,8 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   (``FMU3Slave.dll``) are called with prepared ctypes arguments: ``fmi3GetFloat64``,
   ``fmi3GetInt32``, ``fmi3GetBoolean``, ``fmi3GetFloat32``, ``fmi3GetInt8`` ... and the sets
   (each also takes the number of values: ``Version.values_counted``; a Boolean, Float32,
-  Int8, UInt8, Int16, UInt16, UInt32 or Enumeration goes through an array of its C type next to the
-  bus: ``Version.scratch_types``) and ``fmi3DoStep`` with its four output arguments
+  Int8, UInt8, Int16, UInt16, UInt32 or Enumeration goes through an array of its C type next
+  to the bus: ``Version.scratch_types``) and ``fmi3DoStep`` with its four output arguments
   (``Instance.step_pointers``). A step that sets ``terminateSimulation`` ends the run as a
   requested termination does (``terminate_flag``).
 * Float64, Float32 (as Real), Int32, Int8, UInt8, Int16, UInt16, Enumeration (as Integer),

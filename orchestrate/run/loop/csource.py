@@ -12,9 +12,8 @@ indices (``ip``). So one source, and one compiled library, serves every run of a
 Names in the generated code: ``k`` the macro-step index, ``j`` its position in the chunk,
 ``real`` / ``ints`` / ``wide`` the Real, Integer/Boolean and wide-integer bus (output bus,
 then input bus), ``stim_real`` / ``stim_int`` / ``stim_wide`` the chunk's stimuli (a row per
-macro step), ``t`` the start of
-the step, ``s`` the status of the last FMI call, ``warn`` per call site the Warnings it
-returned in the chunk.
+macro step), ``t`` the start of the step, ``s`` the status of the last FMI call, ``warn`` per
+call site the Warnings it returned in the chunk.
 """
 
 from __future__ import annotations
@@ -32,9 +31,10 @@ _BUS = {"real": "real", "int": "ints", "wide": "wide"}
 _SCRATCH = {ctypes.c_bool: "_Bool", ctypes.c_float: "float", ctypes.c_int8: "signed char",
             ctypes.c_uint8: "unsigned char", ctypes.c_int16: "short",
             ctypes.c_uint16: "unsigned short",
-            ctypes.c_int64: "long long"}   # the C element type of a call's array
-# (a UInt32 call's array is of ctypes.c_uint32, which is ctypes.c_uint: bound as the
-# value-reference arrays are, writable)
+            ctypes.c_int64: "long long",
+            ctypes.c_uint32: "unsigned int"}   # the C element type of a call's array
+# (where ctypes.c_uint32 is ctypes.c_uint, a UInt32 call's array is bound as the
+# value-reference arrays are: unsigned int, writable)
 
 
 def _address(value: object) -> int:
