@@ -207,16 +207,21 @@ def test_an_out_of_range_stimulus_exits_2_naming_its_place(values3, tmp_path):
 
 
 def test_wide_arrays_are_connected_element_by_element_exactly(values3, tmp_path):
+    """Eight Int64 elements and i64: g's set of them gathers nine stimuli in one call (the
+    Python loop stages them into the output bus and takes them in one gather); h's set
+    takes the elements from g and i64 from g's Int32 output, one by one."""
+    values = [I64_MIN, I64_MAX, BEYOND_DOUBLE, -BEYOND_DOUBLE, 0, -1, 1, 2**62]
     data = {"fmus": {"g": {"path": str(values3)}, "h": {"path": str(values3)}},
-            "connections": ["g.ao -> h.ai", "g.ao[2] -> h.i64"],
-            "stimuli": {"g.ai[1]": I64_MIN, "g.ai[2]": BEYOND_DOUBLE},
+            "connections": ["g.ao -> h.ai", "g.blen -> h.i64"],
+            "stimuli": {**{f"g.ai[{i + 1}]": v for i, v in enumerate(values)},
+                        "g.i64": {"type": "step", "time": 0.01, "after": I64_MAX}},
             "experiment": {"stop": 0.02, "step": H},
-            "output": {"record": ["g.ai*", "h.ao*", "h.y64"]}}
+            "output": {"record": ["g.ai*", "h.ao*", "g.y64", "h.y64"]}}
     cols = _csv(_both(data, tmp_path, "arrays").csv)
-    # by hand: ao = ai got and set as whole arrays (one value reference, two values)
-    assert cols["g.ai[1]"] == cols["h.ao[1]"] == _texts(I64_MIN, I64_MIN, I64_MIN)
-    assert cols["g.ai[2]"] == cols["h.ao[2]"] == _texts(*[BEYOND_DOUBLE] * 3)
-    assert cols["h.y64"] == _texts(*[BEYOND_DOUBLE] * 3)
+    # by hand: ao = ai got and set as whole arrays (one value reference, eight values)
+    for i, v in enumerate(values):
+        assert cols[f"g.ai[{i + 1}]"] == cols[f"h.ao[{i + 1}]"] == _texts(v, v, v)
+    assert cols["g.y64"] == _texts(0, 0, I64_MAX) and cols["h.y64"] == _texts(2, 2, 2)
 
 
 def test_a_sweep_varies_a_uint64_parameter_exactly(values3, tmp_path):

@@ -9,13 +9,14 @@
  *   o32, o64, ou64 = w32, w64, wu64         (UInt32, Int64, UInt64 outputs)
  *   u32, i64, u64 (UInt32, Int64, UInt64 inputs, start 0)
  *   y32, y64, yu64 = u32, i64, u64          (outputs, direct feedthrough: exactly the input)
- *   ai (Int64 input array of 2, start 0)    ao = ai (Int64 output array of 2, feedthrough)
+ *   ai (Int64 input array of 8, start 0)    ao = ai (Int64 output array of 8, feedthrough)
  * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
 
+#define N_AI 8
 #define TOKEN "{3f1c2a10-0000-4000-8000-values3fmi30}"
 
 typedef struct {
@@ -28,7 +29,7 @@ typedef struct {
     fmi3UInt32 u32;
     fmi3Int64 i64;
     fmi3UInt64 u64;
-    fmi3Int64 ai[2];
+    fmi3Int64 ai[N_AI];
 } Values3;
 
 static void defaults(Values3 *v)
@@ -43,7 +44,7 @@ static void defaults(Values3 *v)
     v->u32 = 0;
     v->i64 = 0;
     v->u64 = 0;
-    v->ai[0] = v->ai[1] = 0;
+    memset(v->ai, 0, sizeof(v->ai));
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -186,9 +187,9 @@ fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], si
     for (i = 0; i < n; i++) {
         if ((vr[i] == 6 || vr[i] == 13) && j < nValues) {
             *(vr[i] == 6 ? &v->w64 : &v->i64) = values[j++];
-        } else if (vr[i] == 21 && j + 2 <= nValues) {
-            v->ai[0] = values[j++];
-            v->ai[1] = values[j++];
+        } else if (vr[i] == 21 && j + N_AI <= nValues) {
+            memcpy(v->ai, values + j, sizeof(v->ai));
+            j += N_AI;
         } else {
             return fmi3Error;
         }
@@ -243,9 +244,9 @@ fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], si
             values[j++] = v->w64;
         } else if ((vr[i] == 13 || vr[i] == 16) && j < nValues) {
             values[j++] = v->i64;
-        } else if ((vr[i] == 21 || vr[i] == 22) && j + 2 <= nValues) {
-            values[j++] = v->ai[0];
-            values[j++] = v->ai[1];
+        } else if ((vr[i] == 21 || vr[i] == 22) && j + N_AI <= nValues) {
+            memcpy(values + j, v->ai, sizeof(v->ai));
+            j += N_AI;
         } else {
             return fmi3Error;
         }

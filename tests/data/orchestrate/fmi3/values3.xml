@@ -30,10 +30,10 @@
     <Int64 name="o64" valueReference="19" causality="output" variability="discrete"/>
     <UInt64 name="ou64" valueReference="20" causality="output" variability="discrete"/>
     <Int64 name="ai" valueReference="21" causality="input" variability="discrete" start="0">
-      <Dimension start="2"/>
+      <Dimension start="8"/>
     </Int64>
     <Int64 name="ao" valueReference="22" causality="output" variability="discrete">
-      <Dimension start="2"/>
+      <Dimension start="8"/>
     </Int64>
   </ModelVariables>
   <ModelStructure>
