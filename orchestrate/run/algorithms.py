@@ -22,7 +22,8 @@ step: per instance the copies of its inputs and its set calls (one per type), it
 get calls, each guarded by the instance's step multiple, in the algorithm's order.
 Values move between ctypes views of the buses one by one; sets of more than COPY_LIMIT
 values gather them from the output bus with one ``ndarray.take`` (stimuli among them are
-then staged into the output bus first, staging.py).
+then staged into the output bus first, staging.py), unless some come from another bus (a
+wide input connected to an Int32 output: one by one, as C converts int to long long).
 """
 
 from __future__ import annotations
@@ -47,9 +48,10 @@ def _sets(w: LoopWriter, plan: Plan, inst: InstancePlan, indent: int) -> None:
     comp = w.bind(f"c{i}", inst.slave.component)
     stimuli = plan.stimuli
     for j, call in enumerate(inst.sets):
-        if w.one_by_one or len(call.sources) <= COPY_LIMIT:
-            for pos, slot in enumerate(call.sources):
-                source = stimuli.source(w, call.kind, slot) or w.output(call.kind, slot)
+        if w.one_by_one or len(call.sources) <= COPY_LIMIT or not call.one_bus:
+            for pos, slot in enumerate(call.sources):   # a wide input's maybe from 'int'
+                kind = call.from_kind(pos)
+                source = stimuli.source(w, kind, slot) or w.output(kind, slot)
                 w.copy(indent, w.input(call.kind, call.lo + pos), source)
         else:
             stimuli.stage(call.kind, call.sources)

@@ -1,11 +1,12 @@
 """Results: rows recorded as copies of the value buses, turned into a numpy structured array
 at the end, and the CSV in the FMI cross-check layout (header ``"time","inst.var",...``; time
 first; values with full precision: the shortest repr that reads back to the same double;
-Booleans as 0/1).
+integers in decimal digits, exactly (the 64-bit ones too); Booleans as 0/1).
 
 A row at time t_k holds the outputs at t_k (the output bus before the step from t_k) and the
 inputs the master set for the step from t_k (the input bus after it set them): each input
-value holds over [t_k, t_k+1). The recorder keeps, per bus kind (Real; Integer and Boolean),
+value holds over [t_k, t_k+1). The recorder keeps, per bus kind (Real; Integer and Boolean;
+the wide integers UInt32, Int64 and UInt64, only when one of them is recorded),
 one 2-D array ``snapshots`` whose row r holds the output bus of row r followed by the input
 bus of row r - 1. When the output bus and the input bus are the two halves of one array
 (plan.py allocates them so) and every communication point is recorded, the state at the end
@@ -24,17 +25,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL
+from orchestrate.run.buses import KINDS, bus_kind
 from orchestrate.run.loop.loopsource import LoopWriter
 
 PRE, POST = "pre", "post"
 DTYPES: dict[str, np.dtype[np.generic]] = {    # a result column's numpy type, per FMI type
-    REAL: np.dtype(np.float64), INTEGER: np.dtype(np.int32), BOOLEAN: np.dtype(np.bool_)}
+    REAL: np.dtype(np.float64), INTEGER: np.dtype(np.int32), BOOLEAN: np.dtype(np.bool_),
+    "UInt32": np.dtype(np.uint32), "Int64": np.dtype(np.int64), "UInt64": np.dtype(np.uint64)}
 
 
 @dataclass(frozen=True)
 class Column:
     name: str            # "time" or "instance.variable"
-    type: str            # Real, Integer or Boolean
+    type: str            # Real, Integer, Boolean; UInt32, Int64, UInt64 (FMI 3.0)
     phase: str           # PRE: from the output bus before the step; POST: from the input bus
     slot: int            # index in that bus
     unit: str | None = None
@@ -47,15 +50,15 @@ class Recorder:
     In a run (``times``, ``every`` and ``whole`` given) the recorder writes row 0's outputs
     (``start``), emits its writes into the step loop (``emit_writes``: rows go through the
     arrays ``pre[kind]`` and ``post[kind]``, row r a copy of the output bus / input bus of
-    kind 'real' or 'int', or one whole snapshot row at a time through ``snapshots[kind]``),
-    and completes the rows after the loop (``complete``) or after a stop part-way
-    (``stopped``)."""
+    kind 'real', 'int' or 'wide', or one whole snapshot row at a time through
+    ``snapshots[kind]``), and completes the rows after the loop (``complete``) or after a
+    stop part-way (``stopped``)."""
 
     def __init__(self, columns: Sequence[Column], n_rows: int,
                  buses: dict[tuple[str, str], NDArray[np.generic]], *,
                  times: NDArray[np.float64] | None = None, every: int = 1,
                  whole: dict[str, NDArray[np.generic]] | None = None):
-        """buses: (phase, 'real' | 'int') -> the bus array the columns' slots index.
+        """buses: (phase, 'real' | 'int' | 'wide') -> the bus array the columns' slots index.
         times: the time of each row of a complete run; every: rows are every every-th
         communication point (and the stop); whole: per kind the one array whose halves are
         the output bus and the input bus."""
@@ -71,7 +74,8 @@ class Recorder:
         self.dtype = np.dtype([(c.name, DTYPES[c.type]) for c in self.columns])
         self.times = np.zeros(max(n_rows, 1))
         self.buses = buses
-        self.kinds = ["real"] + (["int"] if any(c.type != REAL for c in self.columns) else [])
+        kinds = {bus_kind(c.type) for c in self.columns}
+        self.kinds = ["real"] + [k for k in KINDS[1:] if k in kinds]
         self.snapshots: dict[str, NDArray[np.generic]] = {}
         self.pre: dict[str, NDArray[np.generic]] = {}
         self.post: dict[str, NDArray[np.generic]] = {}
@@ -181,8 +185,9 @@ class Recorder:
             if i == 0 and c.name == "time":
                 out[c.name] = self.times[:n]
                 continue
-            kind = "real" if c.type == REAL else "int"
-            source = (self.pre if c.phase == PRE else self.post)[kind][:n, c.slot]
+            source = (self.pre if c.phase == PRE else self.post)[bus_kind(c.type)][:n, c.slot]
+            if c.type == "UInt64":   # its 64 bits on the int64 bus
+                source = source.view(np.uint64)
             out[c.name] = source != 0 if c.type == BOOLEAN else source
         # numpy.lib.recfunctions.repack_fields without importing it (and numpy.ma with it)
         packed = np.dtype([(name, out.dtype.fields[name][0]) for name in out.dtype.names])

@@ -6,12 +6,17 @@
  *   w32 (UInt32), w64 (Int64), wu64 (UInt64) parameters   d32, d64: w32, w64 as Float64;
  *                                           m64 = w64 % 1000003, mu64 = wu64 % 1000003 (C's
  *                                           %, Int32 outputs)
+ *   o32, o64, ou64 = w32, w64, wu64         (UInt32, Int64, UInt64 outputs)
+ *   u32, i64, u64 (UInt32, Int64, UInt64 inputs, start 0)
+ *   y32, y64, yu64 = u32, i64, u64          (outputs, direct feedthrough: exactly the input)
+ *   ai (Int64 input array of 8, start 0)    ao = ai (Int64 output array of 8, feedthrough)
  * fmi3SetBinary copies the bytes (the importer's buffers need not outlive the call). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
 
+#define N_AI 8
 #define TOKEN "{3f1c2a10-0000-4000-8000-values3fmi30}"
 
 typedef struct {
@@ -21,6 +26,10 @@ typedef struct {
     fmi3UInt32 w32;
     fmi3Int64 w64;
     fmi3UInt64 wu64;
+    fmi3UInt32 u32;
+    fmi3Int64 i64;
+    fmi3UInt64 u64;
+    fmi3Int64 ai[N_AI];
 } Values3;
 
 static void defaults(Values3 *v)
@@ -32,6 +41,10 @@ static void defaults(Values3 *v)
     v->w32 = 7;
     v->w64 = -7;
     v->wu64 = 7;
+    v->u32 = 0;
+    v->i64 = 0;
+    v->u64 = 0;
+    memset(v->ai, 0, sizeof(v->ai));
 }
 
 const char *fmi3GetVersion(void) { return fmi3Version; }
@@ -155,10 +168,13 @@ fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], s
         return fmi3Error;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] != 5) {
+        if (vr[i] == 5) {
+            ((Values3 *)instance)->w32 = values[i];
+        } else if (vr[i] == 12) {
+            ((Values3 *)instance)->u32 = values[i];
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->w32 = values[i];
     }
     return fmi3OK;
 }
@@ -166,17 +182,19 @@ fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], s
 fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
                         const fmi3Int64 values[], size_t nValues)
 {
-    size_t i;
-    if (nValues != n) {
-        return fmi3Error;
-    }
+    Values3 *v = (Values3 *)instance;
+    size_t i, j = 0;
     for (i = 0; i < n; i++) {
-        if (vr[i] != 6) {
+        if ((vr[i] == 6 || vr[i] == 13) && j < nValues) {
+            *(vr[i] == 6 ? &v->w64 : &v->i64) = values[j++];
+        } else if (vr[i] == 21 && j + N_AI <= nValues) {
+            memcpy(v->ai, values + j, sizeof(v->ai));
+            j += N_AI;
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->w64 = values[i];
     }
-    return fmi3OK;
+    return j == nValues ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
@@ -187,10 +205,69 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], s
         return fmi3Error;
     }
     for (i = 0; i < n; i++) {
-        if (vr[i] != 7) {
+        if (vr[i] == 7) {
+            ((Values3 *)instance)->wu64 = values[i];
+        } else if (vr[i] == 14) {
+            ((Values3 *)instance)->u64 = values[i];
+        } else {
             return fmi3Error;
         }
-        ((Values3 *)instance)->wu64 = values[i];
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt32 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 5: case 18: values[i] = v->w32; break;
+        case 12: case 15: values[i] = v->u32; break;
+        default: return fmi3Error;
+        }
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                        fmi3Int64 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i, j = 0;
+    for (i = 0; i < n; i++) {
+        if ((vr[i] == 6 || vr[i] == 19) && j < nValues) {
+            values[j++] = v->w64;
+        } else if ((vr[i] == 13 || vr[i] == 16) && j < nValues) {
+            values[j++] = v->i64;
+        } else if ((vr[i] == 21 || vr[i] == 22) && j + N_AI <= nValues) {
+            memcpy(values + j, v->ai, sizeof(v->ai));
+            j += N_AI;
+        } else {
+            return fmi3Error;
+        }
+    }
+    return j == nValues ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference vr[], size_t n,
+                         fmi3UInt64 values[], size_t nValues)
+{
+    Values3 *v = (Values3 *)instance;
+    size_t i;
+    if (nValues != n) {
+        return fmi3Error;
+    }
+    for (i = 0; i < n; i++) {
+        switch (vr[i]) {
+        case 7: case 20: values[i] = v->wu64; break;
+        case 14: case 17: values[i] = v->u64; break;
+        default: return fmi3Error;
+        }
     }
     return fmi3OK;
 }
