@@ -3,6 +3,11 @@ campaign's draws (helirig.identify.rig.campaign_rigs, both readings), each ident
 its own logged experiment, its LQG redesigned, and the identified LQG and the printed-model
 LQG run on it from rest on the lower stop; on dask (a LocalCluster, or a scheduler).
 
+The experiment logged is the printed-model LQG's run itself (its take-off, the θ square wave
+and the φ step): the PID's take-off leaves the arm on a stop during the fitted record on 41
+of the 200 rigs (thrown onto the upper stop, and on corrected rigs held there by rotor 2),
+the LQG's on none.
+
 For speed the rigs here are Helicopter.fmu with the rig's parameters and end stops on, in
 orchestrate's loop with SensorNoise.fmu (the rig's seed) and Controller.fmu: the loop
 around the reference model equals it to 1e-9 rad (tests/helirig/test_identify.py), far below
@@ -36,13 +41,13 @@ from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.worked import (
     LQG_PRINTED,
     LQG_TAKEOFF,
-    PID_PRINTED,
     choose_reading,
     cost_of,
     identified_values,
     redesign,
     run_estimate,
 )
+from helirig.reference.stops import Stops
 from orchestrate import run_scenario, scenario_from_dict
 
 #: the campaign's record: four windows of 2.5 s after the take-off (the phi step at 5 s, the
@@ -59,6 +64,12 @@ MULTISTART = 2
 #: a fit is at the noise's level when its cost (half the sum of squared weighted residuals)
 #: is under N / 2 + NOISE_LEVEL standard deviations of it, sqrt(2 N) / 2, for N residuals
 NOISE_LEVEL = 6.0
+#: evaluations per stage of the growing horizon (0.5 s, 1 s, 2.5 s): the fits of the right
+#: reading take 40-170 each; a fit that needs more (the wrong reading's, as a rule) is not
+#: converged, and its reading is not kept
+CAMPAIGN_ITERATIONS = 200
+#: a window is fitted only when the measured arm stays this far from both stops (rad)
+STOP_MARGIN = 0.02
 
 
 def rig_scenario(rig: Rig, controller: dict[str, Any], out: Path, build: Path = BUILD,
@@ -119,21 +130,44 @@ def _fit_both(folder: Path, log: Log, data: Path, windows: Sequence[tuple[float,
             reading, start_guess(log, windows[0][0]), build)))
         file = folder / f"estimate_{name}{multistart}.yaml"
         file.write_text(yaml.safe_dump(estimation_file(
-            data, scenario, log, folder, windows, multistart), sort_keys=False))
+            data, scenario, log, folder, windows, multistart, CAMPAIGN_ITERATIONS),
+            sort_keys=False))
         results[reading] = run_estimate(file, folder / f"estimate_{name}{multistart}")
     return results
 
 
+def clear_of_the_stops(log: Log, windows: Sequence[tuple[float, float]], stops: Stops,
+                       margin: float = STOP_MARGIN) -> list[tuple[float, float]]:
+    """The windows in which the measured arm stays `margin` clear of both stops (the fitted
+    model has no stops: a window on a stop would be fitted with a model that cannot rest)."""
+    theta = log.meas[:, 0]
+    keep = []
+    for a, b in windows:
+        inside = (log.t >= a - 1e-9) & (log.t <= b + 1e-9)
+        if np.all((theta[inside] > stops.theta_min + margin)
+                  & (theta[inside] < stops.theta_max - margin)):
+            keep.append((a, b))
+    return keep
+
+
 def one_rig(rig: Rig, build: Path = BUILD,
             windows: Sequence[tuple[float, float]] = CAMPAIGN_WINDOWS) -> RigResult:
-    """Everything for one rig, in a temporary folder (a dask task): both readings fitted
-    from Table 1; when neither ends at the noise's level, both again with MULTISTART
-    further starts; the lower converged cost's reading kept."""
+    """Everything for one rig, in a temporary folder (a dask task): the printed-model LQG's
+    take-off and references on the rig, which is also the logged experiment; both readings
+    fitted from Table 1 on the windows clear of the stops; when neither ends at the noise's
+    level, both again with MULTISTART further starts; the lower converged cost's reading
+    kept, the LQG redesigned on it and run on the rig."""
     began = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix=f"identify-{rig.name}-") as tmp:
         folder = Path(tmp)
-        printed = figures(run_on_rig(rig, LQG_PRINTED, folder / "printed", build))
-        log = logged(run_on_rig(rig, PID_PRINTED, folder / "experiment", build))
+        run = run_on_rig(rig, LQG_PRINTED, folder / "printed", build)
+        printed = figures(run)
+        log = logged(run)
+        windows = clear_of_the_stops(log, windows, rig.stops)
+        common: dict[str, Any] = {"noise_cost": math.nan, "multistart": False}
+        if not windows:
+            return RigResult(rig, None, {}, {}, {}, printed, "the arm was on a stop in "
+                             "every window", seconds=time.perf_counter() - began, **common)
         data = write_data(log, folder / "experiment.csv", windows)
         residuals = len(SIGMA) * sum(int(np.count_nonzero((log.t >= a - 1e-9)
                                                           & (log.t <= b + 1e-9)))

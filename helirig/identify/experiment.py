@@ -93,7 +93,8 @@ def rotor_guess(t: np.ndarray, u: np.ndarray, k: float, tau: float) -> np.ndarra
 
 def estimation_file(data: Path, scenario: Path, log: Log, folder: Path,
                     windows: Sequence[tuple[float, float]] = WINDOWS,
-                    multistart: int = 0) -> dict[str, Any]:
+                    multistart: int = 0,
+                    max_iterations: int = MAX_ITERATIONS) -> dict[str, Any]:
     """The estimation file (as a mapping, paths relative to folder) for the logged data:
     l_w, C1, C2, T1, T2 free from their printed values; the record cut into short windows,
     each an experiment of its own with every initial state free from start_guess."""
@@ -109,7 +110,7 @@ def estimation_file(data: Path, scenario: Path, log: Log, folder: Path,
         "parameters": {n: {"start": float(getattr(NOMINAL, n)), "min": BOUNDS[n][0],
                            "max": BOUNDS[n][1]} for n in UNCERTAIN},
         "experiments": experiments,
-        "method": {"tolerance": TOLERANCE, "max_iterations": MAX_ITERATIONS,
+        "method": {"tolerance": TOLERANCE, "max_iterations": max_iterations,
                    "multistart": multistart}}
 
 
