@@ -79,8 +79,20 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
 {
     (void)resourcePath;
     (void)visible;
+#if !MODEL_HAS_MODEL_EXCHANGE
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)loggingOn;
+    if (logMessage != NULL) {
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateModelExchange: " MODEL_IDENTIFIER_STRING
+                   " is a Co-Simulation FMU (no <ModelExchange>)");
+    }
+    return NULL;
+#else
     return instantiate(instanceName, instantiationToken, loggingOn, instanceEnvironment,
                        logMessage, 1, "fmi3InstantiateModelExchange");
+#endif
 }
 
 fmi3Instance fmi3InstantiateCoSimulation(
@@ -243,6 +255,7 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 
 /* ---- values ------------------------------------------------------------------------------ */
 
+#if !MODEL_FMI3_EXTENDED
 /* Every variable is a scalar: nValues must be nValueReferences. */
 static FmuInstance *enter_values(fmi3Instance instance, unsigned mask, size_t nvr,
                                  size_t n_values, const char *function)
@@ -540,6 +553,156 @@ fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueRef
                         "fmi3SetClock");
 }
 
+#else /* MODEL_FMI3_EXTENDED: every FMI 3.0 type, arrays and clocks (fmu_access.c) */
+
+#define FMI3_GETTER(T, ctype, type, enumerations)                                             \
+    fmi3Status fmi3Get##T(fmi3Instance instance, const fmi3ValueReference valueReferences[],  \
+                          size_t nValueReferences, ctype values[], size_t nValues)            \
+    {                                                                                         \
+        FmuInstance *inst = fmu_enter(instance, MASK3_Get, "fmi3Get" #T);                     \
+        if (inst == NULL) {                                                                   \
+            return fmi3Error;                                                                 \
+        }                                                                                     \
+        return fmi3_status(fmu_get_values3(inst, valueReferences, nValueReferences, values,   \
+                                           nValues, NULL, type, enumerations, "fmi3Get" #T)); \
+    }
+#define FMI3_SETTER(T, ctype, type, enumerations)                                             \
+    fmi3Status fmi3Set##T(fmi3Instance instance, const fmi3ValueReference valueReferences[],  \
+                          size_t nValueReferences, const ctype values[], size_t nValues)      \
+    {                                                                                         \
+        FmuInstance *inst = fmu_enter(instance, MASK3_Set | FMU_STATE_CONFIGURATION,          \
+                                      "fmi3Set" #T);                                          \
+        if (inst == NULL) {                                                                   \
+            return fmi3Error;                                                                 \
+        }                                                                                     \
+        return fmi3_status(fmu_set_values3(inst, valueReferences, nValueReferences, values,   \
+                                           nValues, NULL, type, enumerations, "fmi3Set" #T)); \
+    }
+
+FMI3_GETTER(Float32, fmi3Float32, FMU_FLOAT32, 0)
+FMI3_GETTER(Float64, fmi3Float64, FMU_REAL, 0)
+FMI3_GETTER(Int8, fmi3Int8, FMU_INT8, 0)
+FMI3_GETTER(UInt8, fmi3UInt8, FMU_UINT8, 0)
+FMI3_GETTER(Int16, fmi3Int16, FMU_INT16, 0)
+FMI3_GETTER(UInt16, fmi3UInt16, FMU_UINT16, 0)
+FMI3_GETTER(Int32, fmi3Int32, FMU_INTEGER, 0)
+FMI3_GETTER(UInt32, fmi3UInt32, FMU_UINT32, 0)
+FMI3_GETTER(UInt64, fmi3UInt64, FMU_UINT64, 0)
+FMI3_GETTER(Boolean, fmi3Boolean, FMU_BOOLEAN, 0)
+FMI3_GETTER(String, fmi3String, FMU_STRING, 0)
+FMI3_SETTER(Float32, fmi3Float32, FMU_FLOAT32, 0)
+FMI3_SETTER(Float64, fmi3Float64, FMU_REAL, 0)
+FMI3_SETTER(Int8, fmi3Int8, FMU_INT8, 0)
+FMI3_SETTER(UInt8, fmi3UInt8, FMU_UINT8, 0)
+FMI3_SETTER(Int16, fmi3Int16, FMU_INT16, 0)
+FMI3_SETTER(UInt16, fmi3UInt16, FMU_UINT16, 0)
+FMI3_SETTER(Int32, fmi3Int32, FMU_INTEGER, 0)
+FMI3_SETTER(UInt32, fmi3UInt32, FMU_UINT32, 0)
+FMI3_SETTER(UInt64, fmi3UInt64, FMU_UINT64, 0)
+FMI3_SETTER(Boolean, fmi3Boolean, FMU_BOOLEAN, 0)
+FMI3_SETTER(String, fmi3String, FMU_STRING, 0)
+
+/* Int64: the Int64 variables, and the Enumerations (FMI 3.0, 2.2.3.1) */
+static int any_enumeration(const fmi3ValueReference vr[], size_t nvr)
+{
+    size_t i, j;
+    for (i = 0; vr != NULL && i < nvr; i++) {
+        for (j = 0; fmu_enumeration_vr[j] != 0; j++) {
+            if (fmu_enumeration_vr[j] == vr[i]) {
+                return 1;
+            }
+        }
+    }
+    return 0;
+}
+
+fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, fmi3Int64 values[], size_t nValues)
+{
+    const int e = any_enumeration(valueReferences, nValueReferences);
+    FmuInstance *inst = fmu_enter(instance, MASK3_Get, "fmi3GetInt64");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_get_values3(inst, valueReferences, nValueReferences, values, nValues,
+                                       NULL, e ? FMU_INTEGER : FMU_INT64, e, "fmi3GetInt64"));
+}
+
+fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, const fmi3Int64 values[], size_t nValues)
+{
+    const int e = any_enumeration(valueReferences, nValueReferences);
+    FmuInstance *inst = fmu_enter(instance, MASK3_Set | FMU_STATE_CONFIGURATION, "fmi3SetInt64");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_set_values3(inst, valueReferences, nValueReferences, values, nValues,
+                                       NULL, e ? FMU_INTEGER : FMU_INT64, e, "fmi3SetInt64"));
+}
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
+                         size_t nValues)
+{
+    FmuInstance *inst = fmu_enter(instance, MASK3_Get, "fmi3GetBinary");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_get_values3(inst, valueReferences, nValueReferences, values, nValues,
+                                       valueSizes, FMU_BINARY, 0, "fmi3GetBinary"));
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, const size_t valueSizes[],
+                         const fmi3Binary values[], size_t nValues)
+{
+    FmuInstance *inst = fmu_enter(instance, MASK3_Set | FMU_STATE_CONFIGURATION, "fmi3SetBinary");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_set_values3(inst, valueReferences, nValueReferences, values, nValues,
+                                       valueSizes, FMU_BINARY, 0, "fmi3SetBinary"));
+}
+
+/* Clocks: an output clock's tick is reported once (then it reads inactive); input clocks are
+   activated in event mode, and every clock is inactive again after
+   fmi3UpdateDiscreteStates. */
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, fmi3Clock values[])
+{
+    FmuInstance *inst = fmu_enter(instance, MASK3_Get, "fmi3GetClock");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_get_values3(inst, valueReferences, nValueReferences, values,
+                                       nValueReferences, NULL, FMU_CLOCK, 0, "fmi3GetClock"));
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, const fmi3Clock values[])
+{
+    FmuInstance *inst = fmu_enter(instance, FMU_STATE_EVENT, "fmi3SetClock");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    return fmi3_status(fmu_set_values3(inst, valueReferences, nValueReferences, values,
+                                       nValueReferences, NULL, FMU_CLOCK, 0, "fmi3SetClock"));
+}
+
+static void deactivate_clocks(FmuInstance *inst)
+{
+    FmuValueReference vr;
+    const FmuBoolean inactive = FMU_FALSE;
+    for (vr = 1; vr <= MODEL_N_VARIABLES; vr++) {
+        if (fmu_variable_table[vr].type == FMU_CLOCK) {
+            memcpy(fmu_value_address(inst, &fmu_variable_table[vr]), &inactive,
+                   sizeof(inactive));
+        }
+    }
+}
+
+#endif /* MODEL_FMI3_EXTENDED */
+
 /* ---- unsupported features -------------------------------------------------------------- */
 
 /* Log why and return fmi3Error (the instance enters the error state). */
@@ -552,7 +715,11 @@ static fmi3Status unsupported(fmi3Instance instance, const char *function, const
     return fmi3_status(fmu_error(inst, "%s: not supported (%s)", function, why));
 }
 
+#if MODEL_FMI3_EXTENDED
+#define NO_CLOCKS "clocks are evaluated in fmi3UpdateDiscreteStates"
+#else
 #define NO_CLOCKS "the FMU has no clocks"
+#endif
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance,
                                                fmi3ValueReference valueReference,
@@ -580,6 +747,7 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
                        "the dependencies are in modelDescription.xml's <ModelStructure>");
 }
 
+#if !MODEL_FMI3_EXTENDED
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
 {
     return unsupported(instance, "fmi3EnterConfigurationMode",
@@ -676,6 +844,156 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
     (void)resolutions;
     return unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
 }
+
+#else /* MODEL_FMI3_EXTENDED: configuration mode sets structural parameters; the periodic
+         input clocks have their constant interval, and no shift */
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance)
+{
+    FmuInstance *inst =
+        fmu_enter(instance, FMU_STATE_INSTANTIATED, "fmi3EnterConfigurationMode");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    inst->s.state = FMU_STATE_CONFIGURATION;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance)
+{
+    FmuInstance *inst =
+        fmu_enter(instance, FMU_STATE_CONFIGURATION, "fmi3ExitConfigurationMode");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    inst->s.state = FMU_STATE_INSTANTIATED;
+    inst->dirty = 1;
+    return fmi3OK;
+}
+
+/* The periodic input clocks among vr[] (logged, NULL otherwise). */
+static FmuInstance *enter_clocks(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                 const void *out, const char *function)
+{
+    size_t i;
+    FmuInstance *inst = fmu_enter(instance, MASK3_Get, function);
+    if (inst == NULL || !fmu_arrays_ok(inst, function, nvr, vr, out)) {
+        return NULL;
+    }
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] < 1 || vr[i] > MODEL_N_VARIABLES ||
+            fmu_variable_table[vr[i]].type != FMU_CLOCK ||
+            !(fmu_variable3_table[vr[i]].interval > 0.0)) {
+            fmu_error(inst, "%s: value reference %u is not a periodic input Clock", function,
+                      (unsigned)vr[i]);
+            return NULL;
+        }
+    }
+    return inst;
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[])
+{
+    size_t i;
+    FmuInstance *inst = enter_clocks(instance, valueReferences, nValueReferences, intervals,
+                                     "fmi3GetIntervalDecimal");
+    if (inst == NULL || (nValueReferences > 0 && qualifiers == NULL)) {
+        return fmi3Error;
+    }
+    for (i = 0; i < nValueReferences; i++) {
+        intervals[i] = fmu_variable3_table[valueReferences[i]].interval;
+        qualifiers[i] = inst->s.state == FMU_STATE_INITIALIZATION ? fmi3IntervalChanged
+                                                                  : fmi3IntervalUnchanged;
+    }
+    return fmi3OK;
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[])
+{
+    size_t i;
+    FmuInstance *inst = enter_clocks(instance, valueReferences, nValueReferences, shifts,
+                                     "fmi3GetShiftDecimal");
+    if (inst == NULL) {
+        return fmi3Error;
+    }
+    for (i = 0; i < nValueReferences; i++) {
+        shifts[i] = 0.0;
+    }
+    return fmi3OK;
+}
+
+#define NO_FRACTION "the clocks have supportsFraction=\"false\""
+#define CONSTANT_INTERVAL "the clocks' intervals are constant"
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance,
+                                   const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[],
+                                   fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)counters;
+    (void)resolutions;
+    (void)qualifiers;
+    return unsupported(instance, "fmi3GetIntervalFraction", NO_FRACTION);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[],
+                                fmi3UInt64 resolutions[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)counters;
+    (void)resolutions;
+    return unsupported(instance, "fmi3GetShiftFraction", NO_FRACTION);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)intervals;
+    return unsupported(instance, "fmi3SetIntervalDecimal", CONSTANT_INTERVAL);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance,
+                                   const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)counters;
+    (void)resolutions;
+    return unsupported(instance, "fmi3SetIntervalFraction", CONSTANT_INTERVAL);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)shifts;
+    return unsupported(instance, "fmi3SetShiftDecimal", CONSTANT_INTERVAL);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[],
+                                const fmi3UInt64 resolutions[])
+{
+    (void)valueReferences;
+    (void)nValueReferences;
+    (void)counters;
+    (void)resolutions;
+    return unsupported(instance, "fmi3SetShiftFraction", CONSTANT_INTERVAL);
+}
+
+#endif /* MODEL_FMI3_EXTENDED */
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
 {
@@ -868,6 +1186,9 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
     }
     inst->s.next_event_defined = next_defined;
     inst->s.next_event_time = next_time;
+#if MODEL_FMI3_EXTENDED
+    deactivate_clocks(inst);
+#endif
     *discreteStatesNeedUpdate = fmi3False;
     *terminateSimulation = inst->s.terminate_requested ? fmi3True : fmi3False;
     *nominalsOfContinuousStatesChanged = fmi3False;
@@ -890,6 +1211,9 @@ fmi3Status fmi3EnterStepMode(fmi3Instance instance)
                       "fmi3EnterStepMode");
     }
     inst->s.state = FMU_STATE_STEP_COMPLETE;
+#if MODEL_FMI3_EXTENDED
+    deactivate_clocks(inst);
+#endif
     return fmi3OK;
 }
 
@@ -967,6 +1291,18 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (status > FMU_WARNING) {
         return fmi3_status(status);
     }
+#if MODEL_FMI3_EXTENDED
+    if (inst->step_event) {
+        /* the model's own event (fmu_step_event): the step ended there (fmu_do_step set the
+           time), before a time event the step was to end at */
+        event = 1;
+        at_event = 0;
+        early = inst->step_event_time <
+                t + communicationStepSize - fmu_time_epsilon(t + communicationStepSize);
+        fmu_log(inst, FMU_OK, FMU_LOG_EVENTS, "fmi3DoStep: %s at the model's event t = %.12g",
+                early ? "early return" : "step end", inst->step_event_time);
+    }
+#endif
     if (at_event) {
         /* at the event: exactly its time (an early return's t + (event_time - t), or a
            communication point within the time resolution of it, may differ in the last

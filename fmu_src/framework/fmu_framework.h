@@ -34,6 +34,16 @@
 #define MODEL_NUMBER_OF_EVENT_INDICATORS 0
 #endif
 
+/* FMI 3.0-only tables (the framework's FMI 3.0 test FMUs) switch on the FMI 3.0 types,
+   arrays, structural parameters with configuration mode, clocks, early return at the model's
+   own events and termination without a discard; the other FMUs compile without them. */
+#ifndef MODEL_FMI3_EXTENDED
+#define MODEL_FMI3_EXTENDED 0
+#endif
+#ifndef MODEL_HAS_MODEL_EXCHANGE
+#define MODEL_HAS_MODEL_EXCHANGE 1
+#endif
+
 /* The states of the FMI state machines (one bit each, for call masks): step complete (FMI
    3.0: step mode) and step failed are Co-Simulation's, continuous-time mode Model
    Exchange's, event mode Model Exchange's and (FMI 3.0, eventModeUsed) Co-Simulation's. FMI
@@ -47,6 +57,10 @@ typedef enum {
     FMU_STATE_ERROR = 1 << 5,
     FMU_STATE_EVENT = 1 << 6,
     FMU_STATE_CONTINUOUS = 1 << 7
+#if MODEL_FMI3_EXTENDED
+    ,
+    FMU_STATE_CONFIGURATION = 1 << 8 /* FMI 3.0 configuration mode */
+#endif
 } FmuState;
 
 /* Log categories; bit i is category i of the model description's <LogCategories>. */
@@ -97,6 +111,10 @@ typedef struct FmuInstance {
     int event_mode_used;      /* fmi3InstantiateCoSimulation's eventModeUsed */
     int early_return_allowed; /* ... and earlyReturnAllowed */
 #endif
+#if MODEL_FMI3_EXTENDED
+    int step_event;         /* model_do_step ended the step at an event (fmu_step_event) */
+    double step_event_time; /* ... at this time */
+#endif
     int logging_on;
     unsigned log_categories;
     int dirty; /* values were set since calculated values were last updated */
@@ -129,6 +147,18 @@ void fmu_continuous_states_changed(FmuInstance *inst);
 
 /* Communication points and sample instants are compared with this tolerance. */
 double fmu_time_epsilon(double t);
+
+#if MODEL_FMI3_EXTENDED
+/* Co-Simulation: was the instance made with eventModeUsed (and earlyReturnAllowed)? */
+int fmu_event_mode_used(const FmuInstance *inst);
+int fmu_early_return_allowed(const FmuInstance *inst);
+
+/* Called from model_do_step(t, h), which advanced only to t_event (t < t_event <= t + h)
+   and needs event mode there (a state event): fmi3DoStep returns with eventHandlingNeeded,
+   earlyReturn when t_event < t + h, and lastSuccessfulTime = t_event. Only with
+   fmu_early_return_allowed, or at the step's end with fmu_event_mode_used. */
+void fmu_step_event(FmuInstance *inst, double t_event);
+#endif
 
 /* ---- hooks every model implements -------------------------------------------------------- */
 

@@ -25,6 +25,10 @@ const char *fmu_state_name(FmuState state)
         return "event mode";
     case FMU_STATE_CONTINUOUS:
         return "continuous-time mode";
+#if MODEL_FMI3_EXTENDED
+    case FMU_STATE_CONFIGURATION:
+        return "configuration mode";
+#endif
     }
     return "unknown";
 }
@@ -37,6 +41,10 @@ int fmu_state_fits_interface(const FmuInstance *inst, FmuState state)
     case FMU_STATE_TERMINATED:
     case FMU_STATE_ERROR:
         return 1;
+#if MODEL_FMI3_EXTENDED
+    case FMU_STATE_CONFIGURATION:
+        return 1;
+#endif
     case FMU_STATE_STEP_COMPLETE:
     case FMU_STATE_STEP_FAILED:
         return !inst->model_exchange;
@@ -106,6 +114,10 @@ void fmu_set_start_values(FmuInstance *inst)
 #if MODEL_FMI_VERSION == 3
     inst->s.next_event_defined = 0;
     inst->s.next_event_time = 0.0;
+#endif
+#if MODEL_FMI3_EXTENDED
+    inst->step_event = 0;
+    inst->step_event_time = 0.0;
 #endif
     inst->s.tolerance = MODEL_DEFAULT_TOLERANCE;
     inst->dirty = 1;

@@ -15,10 +15,17 @@
 #define FMU_PREFIX "fmi2"
 #endif
 
+#if MODEL_FMI3_EXTENDED
+#define FMU_ANY_STATE                                                                        \
+    (FMU_STATE_INSTANTIATED | FMU_STATE_INITIALIZATION | FMU_STATE_STEP_COMPLETE |          \
+     FMU_STATE_STEP_FAILED | FMU_STATE_TERMINATED | FMU_STATE_ERROR | FMU_STATE_EVENT |     \
+     FMU_STATE_CONTINUOUS | FMU_STATE_CONFIGURATION)
+#else
 #define FMU_ANY_STATE                                                                        \
     (FMU_STATE_INSTANTIATED | FMU_STATE_INITIALIZATION | FMU_STATE_STEP_COMPLETE |          \
      FMU_STATE_STEP_FAILED | FMU_STATE_TERMINATED | FMU_STATE_ERROR | FMU_STATE_EVENT |     \
      FMU_STATE_CONTINUOUS)
+#endif
 
 /* The table of allowed calls: which states each fmi2 function may be called in (FMI 2.0,
    sections 3.2.3 and 4.2.4); fmi3_internal.h adds FMI 3.0's in the same scheme. Co-Simulation instances never enter event or continuous-time
@@ -91,6 +98,20 @@ void *fmu_value_address(FmuInstance *inst, const FmuVariable *var);
    it is not allowed. `function` names the caller in the message. */
 int fmu_real_allowed(FmuInstance *inst, const FmuVariable *var, double value,
                      const char *function);
+
+#if MODEL_FMI3_EXTENDED
+/* The FMI 3.0 get and set of an FMI 3.0-only table, every type and arrays: values[] holds
+   the API's elements (fmi3Float64, ..., fmi3Boolean, fmi3String, fmi3Binary, fmi3Clock),
+   n_values of them in all; `enumerations` selects the Enumerations (Int64) or the Int32
+   variables among the FMU_INTEGER ones; sizes[] are a Binary's. Getting an output Clock
+   reports its tick once. */
+FmuStatus fmu_get_values3(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
+                          void *values, size_t n_values, size_t sizes[], FmuType type,
+                          int enumerations, const char *function);
+FmuStatus fmu_set_values3(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
+                          const void *values, size_t n_values, const size_t sizes[],
+                          FmuType type, int enumerations, const char *function);
+#endif
 
 /* ---- the bodies of the entry points, shared by the fmi2 and fmi3 layers -------------------
    Each is called after fmu_enter admitted the call; `function` names the entry point in

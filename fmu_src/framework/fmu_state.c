@@ -156,6 +156,9 @@ static int snapshot_plausible(const FmuSnapshot *s)
     case FMU_STATE_ERROR:
     case FMU_STATE_EVENT:
     case FMU_STATE_CONTINUOUS:
+#if MODEL_FMI3_EXTENDED
+    case FMU_STATE_CONFIGURATION:
+#endif
         break;
     default:
         return 0;

@@ -20,6 +20,9 @@ FmuStatus fmu_do_step(FmuInstance *inst, double t, double h, const char *functio
                          t + h, inst->s.stop_time);
     }
     inst->backup = inst->s.data;
+#if MODEL_FMI3_EXTENDED
+    inst->step_event = 0;
+#endif
     status = model_do_step(inst, &inst->s.data, t, h);
     if (status > FMU_WARNING) {
         inst->s.data = inst->backup;
@@ -31,6 +34,15 @@ FmuStatus fmu_do_step(FmuInstance *inst, double t, double h, const char *functio
     }
     inst->s.time = t + h;
     inst->dirty = 1;
+#if MODEL_FMI3_EXTENDED
+    if (inst->step_event) { /* the model stopped at its own event (fmu_step_event) */
+        inst->s.time = inst->step_event_time;
+    }
+    if (inst->s.terminate_requested) {
+        /* FMI 3.0: the step is made and fmi3DoStep reports terminateSimulation (fmi3OK) */
+        return status;
+    }
+#endif
     if (inst->s.terminate_requested) { /* the step is made, and the model ends the simulation */
         inst->s.state = FMU_STATE_STEP_FAILED;
         return FMU_DISCARD;
@@ -42,6 +54,26 @@ void fmu_request_termination(FmuInstance *inst)
 {
     inst->s.terminate_requested = 1;
 }
+
+#if MODEL_FMI3_EXTENDED
+int fmu_event_mode_used(const FmuInstance *inst)
+{
+    return !inst->model_exchange && inst->event_mode_used;
+}
+
+int fmu_early_return_allowed(const FmuInstance *inst)
+{
+    return fmu_event_mode_used(inst) && inst->early_return_allowed;
+}
+
+void fmu_step_event(FmuInstance *inst, double t_event)
+{
+    if (!inst->step_event || t_event < inst->step_event_time) {
+        inst->step_event = 1;
+        inst->step_event_time = t_event;
+    }
+}
+#endif
 
 void fmu_continuous_states_changed(FmuInstance *inst)
 {

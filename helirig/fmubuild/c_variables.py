@@ -38,7 +38,8 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
         "",
         "typedef struct {",
     ]
-    lines += [f"    {v.c_type} {v.c_name};" for v in iface.variables]
+    lines += [f"    {v.c_type} {v.c_name}{f'[{v.capacity}]' if v.is_array else ''};"
+              for v in iface.variables]
     lines += ["} ModelVariables;", "", "enum {"]
     lines += [f"    VR_{v.c_name} = {v.value_reference}," for v in iface.variables]
     lines += [
@@ -67,6 +68,13 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
             "/* Co-Simulation event mode (hasEventMode): the FMUs without continuous states */",
             f"#define MODEL_HAS_EVENT_MODE {int(not iface.states)}",
             "extern const FmuValueReference fmu_enumeration_vr[MODEL_N_ENUMERATIONS + 1];"]),
+        *([] if iface.fmi_version == 2 else [
+            "",
+            "/* An FMI 3.0-only table: the framework's FMI 3.0 types, arrays, structural",
+            "   parameters and clocks (fmu_variable3_table), and the interfaces it has. */",
+            "#define MODEL_FMI3_EXTENDED 1",
+            f"#define MODEL_HAS_MODEL_EXCHANGE {int(iface.model_exchange)}",
+            "extern const FmuVariable3 fmu_variable3_table[MODEL_N_VARIABLES + 1];"]),
         "",
         "#endif",
         "",
@@ -75,8 +83,13 @@ def c_header(iface: ModelInterface, fmi_version: int = 2) -> str:
 
 
 _ENUM = {
-    "type": {"Real": "FMU_REAL", "Integer": "FMU_INTEGER", "Boolean": "FMU_BOOLEAN"},
+    "type": {"Real": "FMU_REAL", "Integer": "FMU_INTEGER", "Boolean": "FMU_BOOLEAN",
+             "Float32": "FMU_FLOAT32", "Int8": "FMU_INT8", "UInt8": "FMU_UINT8",
+             "Int16": "FMU_INT16", "UInt16": "FMU_UINT16", "UInt32": "FMU_UINT32",
+             "Int64": "FMU_INT64", "UInt64": "FMU_UINT64", "String": "FMU_STRING",
+             "Binary": "FMU_BINARY", "Clock": "FMU_CLOCK"},
     "causality": {"parameter": "FMU_PARAMETER", "calculatedParameter": "FMU_CALCULATED_PARAMETER",
+                  "structuralParameter": "FMU_STRUCTURAL_PARAMETER",
                   "input": "FMU_INPUT", "output": "FMU_OUTPUT", "local": "FMU_LOCAL"},
     "variability": {"constant": "FMU_CONSTANT", "fixed": "FMU_FIXED", "tunable": "FMU_TUNABLE",
                     "discrete": "FMU_DISCRETE", "continuous": "FMU_CONTINUOUS"},
@@ -93,6 +106,62 @@ def _c_start(v: Variable) -> str:
     if isinstance(v.start, bool):
         return "FMU_TRUE" if v.start else "FMU_FALSE"
     return repr(v.start)
+
+
+def _c_scalar3(v: Variable, value: float | int | bool) -> str:
+    """A start value of an FMI 3.0-only table's numeric or Boolean variable."""
+    if isinstance(value, bool):
+        return "FMU_TRUE" if value else "FMU_FALSE"
+    if v.type == "Float32":
+        return f"{float(value)!r}f"
+    if v.type == "Int64":
+        return f"INT64_C({int(value)})"
+    if v.type == "UInt64":
+        return f"UINT64_C({int(value)})"
+    if v.type == "UInt32":
+        return f"{int(value)}u"
+    return repr(value)
+
+
+def _c_bytes(data: bytes) -> str:
+    return '"' + "".join(f"\\{b:03o}" for b in data) + '"'
+
+
+def _start3(v: Variable) -> list[str]:
+    """Statements that write the start value of an FMI 3.0-only table's variable."""
+    if v.type == "String":
+        text = (v.start or "").encode("utf-8")
+        return [f"    memcpy(v->{v.c_name}.s, {_c_bytes(text)}, {len(text) + 1});"]
+    if v.type == "Binary":
+        data = v.start or b""
+        lines = [f"    v->{v.c_name}.size = {len(data)};"]
+        if data:
+            lines.append(f"    memcpy(v->{v.c_name}.data, {_c_bytes(data)}, {len(data)});")
+        return lines
+    if v.type == "Clock":
+        return [f"    v->{v.c_name} = FMU_FALSE;"]
+    if not v.is_array:
+        return [f"    v->{v.c_name} = {'0' if v.start is None else _c_scalar3(v, v.start)};"]
+    values = list(v.start) if isinstance(v.start, tuple) else [0]
+    if len(values) == 1:
+        return [f"    for (i = 0; i < {v.capacity}; i++) {{",
+                f"        v->{v.c_name}[i] = {_c_scalar3(v, values[0])};", "    }"]
+    return [f"    v->{v.c_name}[{i}] = {_c_scalar3(v, x)};" for i, x in enumerate(values)]
+
+
+def _table3(iface: ModelInterface) -> list[str]:
+    """fmu_variable3_table: per variable its capacity, the structural parameter sizing it,
+    its clock and (a Clock) its interval."""
+    vr = {v.name: v.value_reference for v in iface.variables}
+    lines = ["", "const FmuVariable3 fmu_variable3_table[MODEL_N_VARIABLES + 1] = {",
+             "    {.capacity = 0, .size_vr = 0, .clock_vr = 0, .interval = 0.0},"]
+    for v in iface.variables:
+        size = v.dimensions[0] if v.dimensions and isinstance(v.dimensions[0], str) else None
+        lines.append(f"    {{.capacity = {v.capacity}, "
+                     f".size_vr = {vr[size] if size else 0}, "
+                     f".clock_vr = {vr[v.clocks[0]] if v.clocks else 0}, "
+                     f".interval = {_c_double(v.interval)}}}, /* {v.name} */")
+    return [*lines, "};"]
 
 
 def c_source(iface: ModelInterface, fmi_version: int = 2) -> str:
@@ -133,6 +202,16 @@ def c_source(iface: ModelInterface, fmi_version: int = 2) -> str:
         enums = [str(v.value_reference) for v in iface.variables if v.items]
         lines.append("const FmuValueReference fmu_enumeration_vr[MODEL_N_ENUMERATIONS + 1] = {"
                      + ", ".join([*enums, "0"]) + "};")
+    if iface.fmi_version == 3:
+        lines[1:2] = ["#include <stddef.h>", "#include <stdint.h>", "#include <string.h>"]
+        lines += _table3(iface)
+        lines += ["", "void fmu_variables_set_start(ModelVariables *v)", "{"]
+        if any(v.is_array and (len(v.start or ()) <= 1) for v in iface.variables):
+            lines.append("    size_t i;")
+        for v in iface.variables:
+            lines += _start3(v)
+        lines += ["}", ""]
+        return "\n".join(lines)
     lines += ["", "void fmu_variables_set_start(ModelVariables *v)", "{"]
     lines += [f"    v->{v.c_name} = {_c_start(v)};" for v in iface.variables]
     lines += ["}", ""]

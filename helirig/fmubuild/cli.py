@@ -10,7 +10,13 @@ from helirig import ROOT
 from helirig.fmubuild.compiler import BuildError
 from helirig.fmubuild.docs import interface_markdown
 from helirig.fmubuild.interface import InterfaceError, load_interface
-from helirig.fmubuild.pipeline import INTERFACE_DIR, available_models, build_fmu
+from helirig.fmubuild.pipeline import (
+    INTERFACE_DIR,
+    available_models,
+    build_fmu,
+    build_test_fmus3,
+    test_fmus3,
+)
 
 DOCS = ROOT / "docs" / "interfaces.md"
 
@@ -29,6 +35,10 @@ def _parser() -> argparse.ArgumentParser:
                              "FMI 3.0 ones in DIR/fmi3)")
     parser.add_argument("--docs", action="store_true",
                         help="also write docs/interfaces.md from the interface tables")
+    parser.add_argument("--test-fmus", type=Path, metavar="DIR",
+                        help=f"only build the framework's FMI 3.0 test FMUs "
+                             f"({', '.join(test_fmus3())}, tests/fmus/fmi3/) into DIR/fmi3; "
+                             f"they are not product FMUs")
     parser.add_argument("--check-generated", action="store_true",
                         help="only check that the generated C under fmu_src/ is up to date "
                              "(exit 1 when stale); build nothing")
@@ -45,6 +55,11 @@ def main(argv: list[str]) -> int:
             for path in stale:
                 print(f"stale: {path.relative_to(ROOT)} (run python build_fmu.py)")
             return 1 if stale else 0
+        if args.test_fmus is not None:
+            for name, fmu in build_test_fmus3(args.test_fmus.resolve(),
+                                              args.names or None).items():
+                print(f"built test FMU {name}: {fmu}")
+            return 0
         names = args.names or available_models()
         unknown = sorted(set(names) - set(available_models()))
         if unknown:

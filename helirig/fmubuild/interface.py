@@ -47,6 +47,27 @@ UNITS: dict[str, dict[str, int]] = {
 
 TYPES = ("Real", "Integer", "Boolean")
 CAUSALITIES = ("parameter", "calculatedParameter", "input", "output", "local")
+
+# FMI 3.0-only tables (`[model] fmi_version = 3`: the framework's FMI 3.0 test FMUs, which
+# have no FMI 2.0 variant) name their types as FMI 3.0 does; Float64, Int32 and Enumeration
+# are the stored Real, Integer and Integer-with-items of the FMI 2.0 tables.
+TYPES3 = ("Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
+          "UInt64", "Boolean", "String", "Binary", "Enumeration", "Clock")
+_TYPE3_STORED = {"Float64": "Real", "Int32": "Integer", "Enumeration": "Integer"}
+# The integer types besides Integer (Int32), with their ranges.
+INTEGER_RANGES: dict[str, tuple[int, int]] = {
+    "Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1),
+    "Int16": (-2**15, 2**15 - 1), "UInt16": (0, 2**16 - 1),
+    "Integer": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1),
+    "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1),
+}
+# Capacity (bytes, terminating NUL included for a String) of the stored String and Binary
+# values (FMU_STRING_CAPACITY, FMU_BINARY_CAPACITY of fmu_types.h).
+STRING_CAPACITY = 256
+BINARY_CAPACITY = 256
+# The clocks the framework supports: time-based periodic input clocks of a constant interval,
+# and output clocks (the FMU triggers them, e.g. at its own time events).
+INTERVAL_VARIABILITIES = {"input": "constant", "output": "triggered"}
 VARIABILITIES = ("constant", "fixed", "tunable", "discrete", "continuous")
 CHECKS = ("finite", "positive", "nonnegative")
 
@@ -71,6 +92,11 @@ _LEGAL = {
     ("output", "discrete", "calculated"),
     ("local", "continuous", "calculated"),
     ("local", "discrete", "calculated"),
+}
+_LEGAL3 = {
+    *_LEGAL,
+    ("structuralParameter", "fixed", "exact"),
+    ("structuralParameter", "tunable", "exact"),
 }
 
 LOG_CATEGORIES: tuple[tuple[str, str], ...] = (
@@ -129,6 +155,19 @@ class Variable:
     value_reference: int
     derivative_of: str | None = None   # der(x) variables: the name of the state x
     items: tuple[str, ...] = ()        # FMI 3.0: an Integer's enumeration items (value = index)
+    # FMI 3.0-only tables: an array's one dimension (a size, or the name of the
+    # structuralParameter that sizes it), the clock a clocked variable belongs to, and a
+    # Clock's interval variability and interval
+    dimensions: tuple[int | str, ...] = ()
+    clocks: tuple[str, ...] = ()
+    interval_variability: str | None = None
+    interval: float | None = None
+    capacity: int = 1                   # elements stored (an array sized by a structural
+                                        # parameter: the parameter's max)
+
+    @property
+    def is_array(self) -> bool:
+        return bool(self.dimensions)
 
     @property
     def c_name(self) -> str:
@@ -137,7 +176,9 @@ class Variable:
 
     @property
     def c_type(self) -> str:
-        return {"Real": "FmuReal", "Integer": "FmuInteger", "Boolean": "FmuBoolean"}[self.type]
+        if self.type == "Clock":
+            return "FmuBoolean"   # the clock's activation state
+        return "Fmu" + self.type
 
 
 @dataclass(frozen=True)
@@ -170,6 +211,8 @@ class ModelInterface:
     # [build]: the source folders besides the framework, the shared components (`uses`)
     # then the model's own (`directory`, by default the model's name in snake case)
     folders: tuple[str, ...] = ()
+    fmi_version: int = 2                              # 3: an FMI 3.0-only table
+    model_exchange: bool = True                       # False: Co-Simulation only (FMI 3.0)
 
     def capability(self, name: str) -> bool:
         """An interface attribute of CAPABILITIES, as the table sets it."""
@@ -205,7 +248,10 @@ def _fail(path: Path, where: str, message: str) -> InterfaceError:
     return InterfaceError(f"{path}: {where}: {message}")
 
 
-def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str]) -> Variable:
+def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str],
+              fmi3: bool = False, earlier: dict[str, Variable] | None = None) -> Variable:
+    if fmi3:
+        return _variable3(path, index, raw, names, earlier or {})
     where = f"variable {index} ({raw.get('name', '?')!s})"
     allowed = {"name", "type", "causality", "variability", "initial", "start", "unit",
                "description", "check", "min", "max", "depends_on", "items"}
@@ -292,6 +338,162 @@ def _variable(path: Path, index: int, raw: dict[str, Any], names: set[str]) -> V
                     items=tuple(items))
 
 
+def _variable3(path: Path, index: int, raw: dict[str, Any], names: set[str],
+               earlier: dict[str, Variable]) -> Variable:
+    """One variable of an FMI 3.0-only table: the checks of _variable for the stored types,
+    and the FMI 3.0 types, arrays, structural parameters and clocks."""
+    where = f"variable {index} ({raw.get('name', '?')!s})"
+    extra = {"dimensions", "clocks", "interval", "interval_variability"}
+    vtype = raw.get("type")
+    if vtype not in TYPES3:
+        raise _fail(path, where, f"`type` must be one of {TYPES3}, not {vtype!r}")
+    causality = raw.get("causality")
+    stored = _TYPE3_STORED.get(vtype, vtype)
+    base = {k: v for k, v in raw.items() if k not in extra}
+    base["type"] = "Real" if stored not in TYPES else stored
+    if vtype == "Enumeration" and not raw.get("items"):
+        raise _fail(path, where, "an Enumeration needs `items`")
+    if vtype != "Enumeration" and raw.get("items"):
+        raise _fail(path, where, "only an Enumeration has `items`")
+    start = raw.get("start")
+    dims = raw.get("dimensions", [])
+    if not isinstance(dims, list) or len(dims) > 1 or not all(
+            (isinstance(d, int) and not isinstance(d, bool) and d > 0) or isinstance(d, str)
+            for d in dims):
+        raise _fail(path, where, "`dimensions` must be one size > 0 or the name of a "
+                                 "structuralParameter (one-dimensional arrays)")
+    capacity = 1
+    if dims:
+        if vtype not in ("Float32", "Float64") and vtype not in INTEGER_RANGES \
+                and vtype not in ("Int32", "Boolean"):
+            raise _fail(path, where, "arrays of numbers and Booleans only")
+        if isinstance(dims[0], str):
+            size = earlier.get(dims[0])
+            if size is None or size.causality != "structuralParameter" or size.max is None:
+                raise _fail(path, where, f"dimension {dims[0]!r} must name an earlier "
+                                         f"structuralParameter with a `max`")
+            capacity = int(size.max)
+        else:
+            capacity = dims[0]
+    if causality == "structuralParameter":
+        if vtype != "UInt64" or raw.get("min") is None or raw.get("max") is None or dims:
+            raise _fail(path, where, "a structuralParameter is a scalar UInt64 with `min` and "
+                                     "`max` (its max is the capacity of the arrays it sizes)")
+        base["causality"] = "parameter"
+    if vtype == "Clock":
+        if causality not in INTERVAL_VARIABILITIES or raw.get("variability") != "discrete" \
+                or start is not None or dims:
+            raise _fail(path, where, "a Clock is a discrete input or output, without `start`")
+        if raw.get("interval_variability") != INTERVAL_VARIABILITIES[causality]:
+            raise _fail(path, where, f"a {causality} Clock has interval_variability = "
+                                     f"{INTERVAL_VARIABILITIES[causality]!r}")
+        interval = raw.get("interval")
+        if causality == "input" and (isinstance(interval, bool)
+                                     or not isinstance(interval, (int, float))
+                                     or not interval > 0):
+            raise _fail(path, where, "an input Clock needs its `interval` > 0")
+        if causality == "output" and interval is not None:
+            raise _fail(path, where, "an output Clock has no `interval`")
+        base["type"] = "Boolean"
+        base["initial"] = None if causality == "input" else "calculated"
+    elif "interval" in raw or "interval_variability" in raw:
+        raise _fail(path, where, "only a Clock has `interval` and `interval_variability`")
+    clocks = raw.get("clocks", [])
+    if not isinstance(clocks, list) or len(clocks) > 1:
+        raise _fail(path, where, "`clocks` must name one Clock")
+    for c in clocks:
+        clock = earlier.get(c)
+        if clock is None or clock.type != "Clock" or causality not in ("input", "output") \
+                or raw.get("variability") != "discrete" \
+                or (causality == "input" and clock.causality != "input"):
+            raise _fail(path, where, f"`clocks` must name an earlier Clock {c!r} (clocked "
+                                     f"discrete inputs of input clocks, and outputs)")
+    # the checks of the stored form, on a scalar stand-in for arrays, Strings and Binaries
+    probe = dict(base)
+    if vtype == "Clock" and causality == "input":
+        probe["start"] = False
+    elif start is not None and stored not in ("Real", "Integer", "Boolean"):
+        probe["start"] = 0.0
+    elif isinstance(start, list):
+        probe["start"] = start[0] if start else None
+    if stored in INTEGER_RANGES and stored != "Integer":
+        probe.pop("min", None)
+        probe.pop("max", None)
+    elif causality == "structuralParameter":
+        probe.pop("min", None)
+        probe.pop("max", None)
+    v = _variable(path, index, probe, names)
+    if causality == "structuralParameter" or stored in INTEGER_RANGES:
+        v = _with(v, min=None if raw.get("min") is None else float(raw["min"]),
+                  max=None if raw.get("max") is None else float(raw["max"]))
+    start = _start3(path, where, vtype, start, dims, capacity, v)
+    if vtype in INTEGER_RANGES or vtype == "Int32":
+        lo, hi = INTEGER_RANGES["Integer" if vtype == "Int32" else vtype]
+        for key in ("min", "max"):
+            bound = raw.get(key)
+            if bound is not None and not (isinstance(bound, int) and lo <= bound <= hi):
+                raise _fail(path, where, f"`{key}` must be an integer in [{lo}, {hi}]")
+    return _with(v, type=stored, causality=causality, start=start, dimensions=tuple(dims),
+                 clocks=tuple(clocks), capacity=capacity,
+                 interval_variability=raw.get("interval_variability"),
+                 interval=None if raw.get("interval") is None else float(raw["interval"]))
+
+
+def _with(v: Variable, **changes: Any) -> Variable:
+    from dataclasses import replace
+    return replace(v, **changes)
+
+
+def _start3(path: Path, where: str, vtype: str, start: Any, dims: list[int | str],
+            capacity: int, v: Variable) -> Any:
+    """The start value of an FMI 3.0-only variable in its stored form: a tuple for a fixed
+    array (one value per element, or one for all), a str for a String, bytes for a Binary
+    (written as hex digits in the table)."""
+    if start is None:
+        return None
+    values = start if isinstance(start, list) else [start]
+    if dims:
+        if isinstance(dims[0], str) and len(values) != 1:
+            raise _fail(path, where, "an array sized by a structural parameter has one start "
+                                     "value (for every element)")
+        if isinstance(dims[0], int) and len(values) not in (1, dims[0]):
+            raise _fail(path, where, f"`start` needs 1 or {dims[0]} values")
+    elif isinstance(start, list):
+        raise _fail(path, where, "a scalar has one `start` value")
+    out: list[Any] = []
+    for value in values:
+        if vtype == "String":
+            if not isinstance(value, str) or len(value.encode("utf-8")) >= STRING_CAPACITY:
+                raise _fail(path, where, f"a String start is text of < {STRING_CAPACITY} bytes")
+            out.append(value)
+        elif vtype == "Binary":
+            try:
+                data = bytes.fromhex(value) if isinstance(value, str) else None
+            except ValueError:
+                data = None
+            if data is None or len(data) > BINARY_CAPACITY:
+                raise _fail(path, where, f"a Binary start is hex digits (<= {BINARY_CAPACITY} "
+                                         f"bytes)")
+            out.append(data)
+        elif vtype in ("Float32", "Float64"):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise _fail(path, where, f"`start` {value!r} does not fit type {vtype}")
+            out.append(float(value))
+        elif vtype == "Boolean":
+            if not isinstance(value, bool):
+                raise _fail(path, where, f"`start` {value!r} does not fit type {vtype}")
+            out.append(value)
+        else:
+            lo, hi = INTEGER_RANGES["Integer" if vtype in ("Int32", "Enumeration") else vtype]
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi \
+                    or (v.min is not None and value < v.min) \
+                    or (v.max is not None and value > v.max):
+                raise _fail(path, where, f"`start` {value!r} does not fit type {vtype} and its "
+                                         f"range")
+            out.append(value)
+    return tuple(out) if dims else out[0]
+
+
 def _state_derivatives(path: Path, raw: Any, variables: list[Variable]) -> list[Variable]:
     """The der(x) variables of the continuous states listed in [model_exchange] states."""
     if not isinstance(raw, list) or not all(isinstance(n, str) for n in raw):
@@ -375,11 +577,13 @@ def load_interface(path: Path) -> ModelInterface:
                                        f"{', '.join(sorted(tables))}")
     caps = dict(doc.get("capabilities", {}))
     co_simulation = caps.pop("co_simulation", True)
+    model_exchange = caps.pop("model_exchange", True)
     for key in caps:
         if key not in CAPABILITIES:
             raise _fail(path, "[capabilities]", f"unknown key {key!r}; allowed: co_simulation, "
                                                 f"{', '.join(CAPABILITIES)}")
-    for key, value in (("co_simulation", co_simulation), *caps.items()):
+    for key, value in (("co_simulation", co_simulation), ("model_exchange", model_exchange),
+                       *caps.items()):
         if not isinstance(value, bool):
             raise _fail(path, "[capabilities]", f"`{key}` must be true or false")
     model = doc.get("model", {})
@@ -396,10 +600,19 @@ def load_interface(path: Path) -> ModelInterface:
                                                   if "tolerance" in exp else None))
     except (KeyError, TypeError, ValueError) as exc:
         raise _fail(path, "[default_experiment]", f"needs numeric stop and step ({exc})") from None
+    fmi_version = model.get("fmi_version", 2)
+    if fmi_version not in (2, 3):
+        raise _fail(path, "[model]", "`fmi_version` is 2 (both versions, the default) or 3 "
+                                     "(an FMI 3.0-only table)")
+    if fmi_version == 2 and not model_exchange:
+        raise _fail(path, "[capabilities]", "`model_exchange = false` needs fmi_version = 3")
+    if not (model_exchange or co_simulation):
+        raise _fail(path, "[capabilities]", "an FMU needs an interface")
     names: set[str] = set()
     variables: list[Variable] = []
     for index, raw in enumerate(doc.get("variables", []), start=1):
-        var = _variable(path, index, raw, names)
+        var = _variable(path, index, raw, names, fmi_version == 3,
+                        {v.name: v for v in variables})
         names.add(var.name)
         variables.append(var)
     by_name = {v.name: v for v in variables}
@@ -439,5 +652,6 @@ def load_interface(path: Path) -> ModelInterface:
                           capabilities=tuple((k, v) for k, v in caps.items()
                                              if v != CAPABILITIES[k]),
                           co_simulation=co_simulation,
+                          fmi_version=fmi_version, model_exchange=model_exchange,
                           folders=(*build.get("uses", []),
                                    build.get("directory", _snake(name))))

@@ -18,7 +18,9 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from helirig.fmubuild.interface import (
+    BINARY_CAPACITY,
     GENERATION_TOOL,
+    INTEGER_RANGES,
     LOG_CATEGORIES,
     UNITS,
     ModelInterface,
@@ -97,7 +99,8 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
         "generationTool": GENERATION_TOOL,
         "variableNamingConvention": "flat",
     })
-    ET.SubElement(root, "ModelExchange", _model_exchange_attributes(iface))
+    if iface.model_exchange:
+        ET.SubElement(root, "ModelExchange", _model_exchange_attributes(iface))
     if iface.co_simulation:
         ET.SubElement(root, "CoSimulation", _co_simulation_attributes(iface))
     used_units = sorted({v.unit for v in iface.variables if v.unit})
@@ -128,6 +131,9 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
                                   "description": "Simulation time", "causality": "independent",
                                   "variability": "continuous"})
     for v in iface.variables:
+        if iface.fmi_version == 3:
+            _variable3(mv, v, vr)
+            continue
         attrs = {"name": v.name, "valueReference": str(v.value_reference),
                  "description": v.description.replace("fmi2GetDerivatives",
                                                       "fmi3GetContinuousStateDerivatives"),
@@ -163,6 +169,8 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
         if v.derivative_of is not None:
             unknown("ContinuousStateDerivative", v.name, outputs_deps[v.name])
     for v in iface.variables:
+        if v.clocks:
+            continue   # clocked outputs are no initial unknowns
         if (v.causality == "output" and v.initial == "calculated") \
                 or v.causality == "calculatedParameter" or v.derivative_of is not None:
             unknown("InitialUnknown", v.name,
@@ -172,6 +180,58 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
         # Helicopter's, resting on a stop, is the elevation acceleration)
         unknown("EventIndicator", name, None)
     return _xml(root)
+
+
+def _bound3(v: Variable, bound: float) -> str:
+    return str(int(bound)) if v.type in INTEGER_RANGES else repr(bound)
+
+
+def _value3(v: Variable, value: float | int | bool) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(int(value)) if v.type in INTEGER_RANGES else repr(value)
+
+
+def _variable3(mv: ET.Element, v: Variable, vr: dict[str, int]) -> None:
+    """One variable of an FMI 3.0-only table: its FMI 3.0 type, <Dimension>, the start value
+    (of an array: one per element; String and Binary: <Start>), a Clock's interval, the
+    clock of a clocked variable."""
+    attrs = {"name": v.name, "valueReference": str(v.value_reference),
+             "description": v.description, "causality": v.causality,
+             "variability": v.variability}
+    if v.type == "Clock":
+        attrs["intervalVariability"] = v.interval_variability or ""
+        if v.interval is not None:
+            attrs["intervalDecimal"] = repr(v.interval)
+        ET.SubElement(mv, "Clock", attrs)
+        return
+    if v.initial is not None and v.causality not in ("parameter", "structuralParameter"):
+        attrs["initial"] = v.initial
+    if v.items:
+        attrs["declaredType"] = enumeration_type(v)
+    if v.unit:
+        attrs["unit"] = v.unit
+    if v.clocks:
+        attrs["clocks"] = " ".join(str(vr[c]) for c in v.clocks)
+    lower = v.min if v.min is not None else (0.0 if v.check != "finite" else None)
+    if lower is not None and v.type not in ("String", "Binary", "Boolean"):
+        attrs["min"] = _bound3(v, lower)
+    if v.max is not None and v.type not in ("String", "Binary", "Boolean"):
+        attrs["max"] = _bound3(v, v.max)
+    if v.type == "Binary":
+        attrs["maxSize"] = str(BINARY_CAPACITY)
+    if v.start is not None and v.type not in ("String", "Binary"):
+        values = v.start if isinstance(v.start, tuple) else (v.start,)
+        attrs["start"] = " ".join(_value3(v, x) for x in values)
+    element = "Enumeration" if v.items else FMI3_TYPES.get(v.type, v.type)
+    e = ET.SubElement(mv, element, attrs)
+    for d in v.dimensions:
+        ET.SubElement(e, "Dimension", {"valueReference": str(vr[d])} if isinstance(d, str)
+                      else {"start": str(d)})
+    if v.type == "String" and v.start is not None:
+        ET.SubElement(e, "Start", {"value": str(v.start)})
+    if v.type == "Binary" and isinstance(v.start, bytes):
+        ET.SubElement(e, "Start", {"value": v.start.hex()})
 
 
 def build_description_xml(iface: ModelInterface, source_files: list[str]) -> bytes:

@@ -99,6 +99,9 @@ def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, 
     binary for every target whose compiler is present (from the project's interface tables
     and sources, or from copies elsewhere)."""
     iface = load_interface(interface_dir / f"{name}.toml")
+    if iface.fmi_version == 3 and fmi_version != 3:
+        raise BuildError(f"{iface.source}: an FMI 3.0-only table ([model] fmi_version = 3) "
+                         f"builds as FMI 3.0 only")
     staging = out_dir / ".staging" / (name if fmi_version == 2 else f"{name}.fmi3")
     if staging.exists():
         shutil.rmtree(staging)
@@ -132,3 +135,31 @@ def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, 
     pack(staging, fmu)
     shutil.rmtree(staging)
     return BuildResult(fmu=fmu, platforms=tuple(built), skipped=tuple(skipped))
+
+
+# The framework's FMI 3.0 test FMUs (FMI 3.0-only tables, [model] fmi_version = 3): every
+# FMI 3.0 type, arrays, event mode, early return, clocks, termination, discards. Not product
+# FMUs: python build_fmu.py builds them only with --test-fmus DIR.
+TEST_FMUS3_DIR = ROOT / "tests" / "fmus" / "fmi3"
+
+
+def test_fmus3() -> list[str]:
+    return sorted(p.stem for p in TEST_FMUS3_DIR.glob("*.toml"))
+
+
+def build_test_fmus3(out: Path, names: list[str] | None = None,
+                     targets: tuple[Target, ...] = (LINUX64,)) -> dict[str, Path]:
+    """Build the FMI 3.0 test FMUs into out/fmi3/ (each from the framework and its folder
+    under tests/fmus/fmi3/): name -> .fmu path."""
+    sources = out / ".test_sources"
+    if sources.exists():
+        shutil.rmtree(sources)
+    shutil.copytree(SOURCE_DIR / FRAMEWORK, sources / FRAMEWORK)
+    built: dict[str, Path] = {}
+    for name in names or test_fmus3():
+        for folder in load_interface(TEST_FMUS3_DIR / f"{name}.toml").folders:
+            shutil.copytree(TEST_FMUS3_DIR / folder, sources / folder, dirs_exist_ok=True)
+        built[name] = build_fmu(name, out, targets=targets, interface_dir=TEST_FMUS3_DIR,
+                                source_dir=sources, fmi_version=3).fmu
+    shutil.rmtree(sources)
+    return built
