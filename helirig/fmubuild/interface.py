@@ -13,7 +13,7 @@ import hashlib
 import re
 import tomllib
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -416,11 +416,8 @@ def _variable3(path: Path, index: int, raw: dict[str, Any], names: set[str],
         probe["start"] = 0.0
     elif isinstance(start, list):
         probe["start"] = start[0] if start else None
-    if stored in INTEGER_RANGES and stored != "Integer":
-        probe.pop("min", None)
-        probe.pop("max", None)
-    elif causality == "structuralParameter":
-        probe.pop("min", None)
+    if (stored in INTEGER_RANGES and stored != "Integer") or causality == "structuralParameter":
+        probe.pop("min", None)   # checked below, as integers of the type's range
         probe.pop("max", None)
     v = _variable(path, index, probe, names)
     if causality == "structuralParameter" or stored in INTEGER_RANGES:
@@ -440,7 +437,6 @@ def _variable3(path: Path, index: int, raw: dict[str, Any], names: set[str],
 
 
 def _with(v: Variable, **changes: Any) -> Variable:
-    from dataclasses import replace
     return replace(v, **changes)
 
 
