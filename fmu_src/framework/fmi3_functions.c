@@ -603,42 +603,8 @@ FMI3_SETTER(Boolean, fmi3Boolean, FMU_BOOLEAN, 0)
 FMI3_SETTER(String, fmi3String, FMU_STRING, 0)
 
 /* Int64: the Int64 variables, and the Enumerations (FMI 3.0, 2.2.3.1) */
-static int any_enumeration(const fmi3ValueReference vr[], size_t nvr)
-{
-    size_t i, j;
-    for (i = 0; vr != NULL && i < nvr; i++) {
-        for (j = 0; fmu_enumeration_vr[j] != 0; j++) {
-            if (fmu_enumeration_vr[j] == vr[i]) {
-                return 1;
-            }
-        }
-    }
-    return 0;
-}
-
-fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, fmi3Int64 values[], size_t nValues)
-{
-    const int e = any_enumeration(valueReferences, nValueReferences);
-    FmuInstance *inst = fmu_enter(instance, MASK3_Get, "fmi3GetInt64");
-    if (inst == NULL) {
-        return fmi3Error;
-    }
-    return fmi3_status(fmu_get_values3(inst, valueReferences, nValueReferences, values, nValues,
-                                       NULL, e ? FMU_INTEGER : FMU_INT64, e, "fmi3GetInt64"));
-}
-
-fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, const fmi3Int64 values[], size_t nValues)
-{
-    const int e = any_enumeration(valueReferences, nValueReferences);
-    FmuInstance *inst = fmu_enter(instance, MASK3_Set | FMU_STATE_CONFIGURATION, "fmi3SetInt64");
-    if (inst == NULL) {
-        return fmi3Error;
-    }
-    return fmi3_status(fmu_set_values3(inst, valueReferences, nValueReferences, values, nValues,
-                                       NULL, e ? FMU_INTEGER : FMU_INT64, e, "fmi3SetInt64"));
-}
+FMI3_GETTER(Int64, fmi3Int64, FMU_INT64, 0)
+FMI3_SETTER(Int64, fmi3Int64, FMU_INT64, 0)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
@@ -1266,6 +1232,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = inst->s.time;
+#if MODEL_FMI3_EXTENDED
+    if (inst->s.terminate_requested) {
+        /* the FMU asked to terminate: no further step (the importer calls fmi3Terminate) */
+        fmu_log(inst, FMU_WARNING, FMU_LOG_WARNING,
+                "fmi3DoStep: the FMU asked to terminate at t = %.12g; no further steps",
+                inst->s.time);
+        *terminateSimulation = fmi3True;
+        return fmi3Warning;
+    }
+#endif
     if (inst->event_mode_used && inst->s.next_event_defined && isfinite(t) && isfinite(h) &&
         h > 0.0) {
         const double end_eps = fmu_time_epsilon(t + h);

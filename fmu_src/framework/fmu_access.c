@@ -475,22 +475,34 @@ static size_t stored_size(FmuType type)
     return 1;
 }
 
-FmuStatus fmu_get_values3(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
-                          void *values, size_t n_values, size_t sizes[], FmuType type,
-                          int enumerations, const char *function)
+/* The accessor fmi3Get/SetInt64 takes the Int64 variables and the Enumerations (stored as
+   FMU_INTEGER): the type and `enumerations` of the variable vr for an accessor's. */
+static FmuType variable_type3(FmuValueReference vr, FmuType type, int *enumerations)
 {
-    const size_t api = api_size(type, enumerations);
-    const size_t stored = stored_size(type);
+    if (type == FMU_INT64 && vr >= 1 && vr <= MODEL_N_VARIABLES && is_enumeration3(vr)) {
+        *enumerations = 1;
+        return FMU_INTEGER;
+    }
+    return type;
+}
+
+FmuStatus fmu_get_values3(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
+                          void *values, size_t n_values, size_t sizes[], FmuType accessor,
+                          int enumerations_of_accessor, const char *function)
+{
+    const size_t api = api_size(accessor, enumerations_of_accessor);
     size_t i, k, p = 0;
     if (!fmu_arrays_ok(inst, function, nvr, vr, values) ||
-        (type == FMU_BINARY && nvr > 0 && sizes == NULL)) {
+        (accessor == FMU_BINARY && nvr > 0 && sizes == NULL)) {
         return fmu_error(inst, "%s: an array is NULL", function);
     }
     fmu_update_calculated(inst);
     for (i = 0; i < nvr; i++) {
         const FmuVariable *var;
-        size_t n;
+        size_t n, stored;
         char *base;
+        int enumerations = enumerations_of_accessor;
+        const FmuType type = variable_type3(vr[i], accessor, &enumerations);
         if (type == FMU_REAL && vr[i] == 0) { /* the independent variable, time */
             if (p + 1 > n_values) {
                 break;
@@ -503,6 +515,7 @@ FmuStatus fmu_get_values3(FmuInstance *inst, const FmuValueReference vr[], size_
             return FMU_ERROR;
         }
         n = elements3(inst, vr[i]);
+        stored = stored_size(type);
         if (p + n > n_values) {
             break;
         }
@@ -630,17 +643,18 @@ static int accept3(FmuInstance *inst, const FmuVariable *var, FmuType type, int 
 
 FmuStatus fmu_set_values3(FmuInstance *inst, const FmuValueReference vr[], size_t nvr,
                           const void *values, size_t n_values, const size_t sizes[],
-                          FmuType type, int enumerations, const char *function)
+                          FmuType accessor, int enumerations_of_accessor, const char *function)
 {
-    const size_t api = api_size(type, enumerations);
-    const size_t stored = stored_size(type);
+    const size_t api = api_size(accessor, enumerations_of_accessor);
     size_t i, k, p = 0, total = 0;
     int parameters = 0;
     if (!fmu_arrays_ok(inst, function, nvr, vr, values) ||
-        (type == FMU_BINARY && nvr > 0 && sizes == NULL)) {
+        (accessor == FMU_BINARY && nvr > 0 && sizes == NULL)) {
         return fmu_error(inst, "%s: an array is NULL", function);
     }
     for (i = 0; i < nvr; i++) { /* the count first: a call with a wrong nValues sets nothing */
+        int enumerations = enumerations_of_accessor;
+        const FmuType type = variable_type3(vr[i], accessor, &enumerations);
         const FmuVariable *var = lookup3(inst, vr[i], type, enumerations, function);
         if (var == NULL) {
             return FMU_ERROR;
@@ -655,6 +669,9 @@ FmuStatus fmu_set_values3(FmuInstance *inst, const FmuValueReference vr[], size_
         const FmuVariable *var = &fmu_variable_table[vr[i]];
         const size_t n = elements3(inst, vr[i]);
         char *base = (char *)fmu_value_address(inst, var);
+        int enumerations = enumerations_of_accessor;
+        const FmuType type = variable_type3(vr[i], accessor, &enumerations);
+        const size_t stored = stored_size(type);
         if (!settable(inst, var, function)) {
             return FMU_ERROR;
         }

@@ -15,7 +15,7 @@ from helirig.fmubuild.pipeline import (
     available_models,
     build_fmu,
     build_test_fmus3,
-    test_fmus3,
+    fmi3_test_fmu_names,
 )
 
 DOCS = ROOT / "docs" / "interfaces.md"
@@ -37,8 +37,8 @@ def _parser() -> argparse.ArgumentParser:
                         help="also write docs/interfaces.md from the interface tables")
     parser.add_argument("--test-fmus", type=Path, metavar="DIR",
                         help=f"only build the framework's FMI 3.0 test FMUs "
-                             f"({', '.join(test_fmus3())}, tests/fmus/fmi3/) into DIR/fmi3; "
-                             f"they are not product FMUs")
+                             f"({', '.join(fmi3_test_fmu_names())}, tests/fmus/fmi3/) into "
+                             f"DIR/fmi3; they are not product FMUs")
     parser.add_argument("--check-generated", action="store_true",
                         help="only check that the generated C under fmu_src/ is up to date "
                              "(exit 1 when stale); build nothing")
@@ -56,6 +56,11 @@ def main(argv: list[str]) -> int:
                 print(f"stale: {path.relative_to(ROOT)} (run python build_fmu.py)")
             return 1 if stale else 0
         if args.test_fmus is not None:
+            unknown = sorted(set(args.names) - set(fmi3_test_fmu_names()))
+            if unknown:
+                print(f"build_fmu.py: unknown test FMU(s) {', '.join(unknown)}; known: "
+                      f"{', '.join(fmi3_test_fmu_names())}", file=sys.stderr)
+                return 2
             for name, fmu in build_test_fmus3(args.test_fmus.resolve(),
                                               args.names or None).items():
                 print(f"built test FMU {name}: {fmu}")

@@ -143,7 +143,7 @@ def build_fmu(name: str, out_dir: Path, targets: tuple[Target, ...] = (LINUX64, 
 TEST_FMUS3_DIR = ROOT / "tests" / "fmus" / "fmi3"
 
 
-def test_fmus3() -> list[str]:
+def fmi3_test_fmu_names() -> list[str]:
     return sorted(p.stem for p in TEST_FMUS3_DIR.glob("*.toml"))
 
 
@@ -156,7 +156,7 @@ def build_test_fmus3(out: Path, names: list[str] | None = None,
         shutil.rmtree(sources)
     shutil.copytree(SOURCE_DIR / FRAMEWORK, sources / FRAMEWORK)
     built: dict[str, Path] = {}
-    for name in names or test_fmus3():
+    for name in names or fmi3_test_fmu_names():
         for folder in load_interface(TEST_FMUS3_DIR / f"{name}.toml").folders:
             shutil.copytree(TEST_FMUS3_DIR / folder, sources / folder, dirs_exist_ok=True)
         built[name] = build_fmu(name, out, targets=targets, interface_dir=TEST_FMUS3_DIR,
