@@ -10,6 +10,9 @@ clocked output."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Iterator
@@ -21,7 +24,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave, fmi3Float64, fmi3IntervalQualifier, fmi3ValueReference
 from fmpy.validation import validate_fmu
-from support import Loaded3, load3
+from support import Loaded3, assert_clean_under_sanitizers, load3
 
 from helirig.fmubuild.compiler import BuildError
 from helirig.fmubuild.pipeline import (
@@ -560,3 +563,21 @@ def test_sampler3_without_the_importer_driving_clocks(fmus: dict[str, Path]) -> 
     result = fmpy.simulate_fmu(str(fmus["Sampler3"]), stop_time=1.0, output_interval=0.05,
                                logger=_ignore, use_event_mode=True)
     assert result["out_ticks"][-1] == 4 and result["in_ticks"][-1] == 0
+
+
+# ---- sanitizers -------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux") or shutil.which("cc") is None,
+                    reason="needs a Linux C compiler with the sanitizer runtimes")
+@pytest.mark.parametrize("name", NAMES)
+def test_clean_under_address_and_undefined_behaviour_sanitizers(
+        fmus: dict[str, Path], name: str, tmp_path: Path) -> None:
+    """The test FMU's own sources plus tests/c/fmu3_test_fmus_driver.c (a normal event-mode
+    run, 200000 random calls of every accessor, clocks, configuration mode, steps and FMU
+    states over a plain and an event-mode instance) under ASan + UBSan."""
+    subprocess.run(["unzip", "-q", str(fmus[name]), "sources/*", "-d", str(tmp_path)],
+                   check=True)
+    assert_clean_under_sanitizers(tmp_path / "sources", tmp_path, ("1", "2"),
+                                  "fmu3_test_fmus_driver.c")
