@@ -132,7 +132,7 @@ def model_description3_xml(iface: ModelInterface, dependencies: Dependencies | N
                                   "variability": "continuous"})
     for v in iface.variables:
         if iface.fmi_version == 3:
-            _variable3(mv, v, vr)
+            _variable3(mv, v, vr, iface)
             continue
         attrs = {"name": v.name, "valueReference": str(v.value_reference),
                  "description": v.description.replace("fmi2GetDerivatives",
@@ -192,7 +192,7 @@ def _value3(v: Variable, value: float | int | bool) -> str:
     return str(int(value)) if v.type in INTEGER_RANGES else repr(value)
 
 
-def _variable3(mv: ET.Element, v: Variable, vr: dict[str, int]) -> None:
+def _variable3(mv: ET.Element, v: Variable, vr: dict[str, int], iface: ModelInterface) -> None:
     """One variable of an FMI 3.0-only table: its FMI 3.0 type, <Dimension>, the start value
     (of an array: one per element; String and Binary: <Start>), a Clock's interval, the
     clock of a clocked variable."""
@@ -222,6 +222,11 @@ def _variable3(mv: ET.Element, v: Variable, vr: dict[str, int]) -> None:
         attrs["maxSize"] = str(BINARY_CAPACITY)
     if v.start is not None and v.type not in ("String", "Binary"):
         values = v.start if isinstance(v.start, tuple) else (v.start,)
+        if v.dimensions and isinstance(v.dimensions[0], str):
+            # one value per element of the array's size at the structural parameter's start
+            values = values * int(iface.variable(v.dimensions[0]).start or 0)
+        elif v.dimensions and len(values) == 1:
+            values = values * int(v.dimensions[0])
         attrs["start"] = " ".join(_value3(v, x) for x in values)
     element = "Enumeration" if v.items else FMI3_TYPES.get(v.type, v.type)
     e = ET.SubElement(mv, element, attrs)
