@@ -387,17 +387,25 @@ static size_t api_size(FmuType type, int enumerations)
     return 1;
 }
 
-/* The number of elements a variable has now: an array sized by a structural parameter has
-   the parameter's value (within its range, which the setter checks). */
+/* The number of elements a variable has now: an array sized by structural parameters has
+   its fixed dimensions times the parameters' values (each within its range, which the
+   setter checks, so within the capacity). */
 static size_t elements3(FmuInstance *inst, FmuValueReference vr)
 {
     const FmuVariable3 *x = &fmu_variable3_table[vr];
-    if (x->size_vr != 0) {
-        FmuUInt64 n;
-        memcpy(&n, fmu_value_address(inst, &fmu_variable_table[x->size_vr]), sizeof(n));
-        return n < x->capacity ? (size_t)n : x->capacity;
+    size_t n = x->fixed_elements, i;
+    if (x->size_vr[0] == 0) {
+        return x->capacity;
     }
-    return x->capacity;
+    for (i = 0; i < 2 && x->size_vr[i] != 0; i++) {
+        FmuUInt64 size;
+        memcpy(&size, fmu_value_address(inst, &fmu_variable_table[x->size_vr[i]]), sizeof(size));
+        if (size > x->capacity) {
+            return x->capacity;
+        }
+        n *= (size_t)size;
+    }
+    return n < x->capacity ? n : x->capacity;
 }
 
 /* The variable behind vr for an accessor of `type` (Int32 and Enumerations by `enumerations`),

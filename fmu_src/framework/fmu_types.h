@@ -99,13 +99,16 @@ typedef struct {
 } FmuVariable;
 
 /* What the FMI 3.0-only tables add per variable (fmu_variable3_table, indexed by value
-   reference like fmu_variable_table): the elements stored (1 for a scalar; an array sized by
-   a structural parameter stores the parameter's max), that parameter's value reference (0:
-   the size is the capacity), the clock of a clocked variable (0: none) and a periodic input
-   Clock's interval. */
+   reference like fmu_variable_table): the elements stored (1 for a scalar; an array, flat
+   in row-major order, the product of its dimensions, a structural parameter's counted with
+   its max), the product of its fixed dimensions, the value references of the structural
+   parameters among its dimensions (0: none; the array has fixed_elements times their values
+   elements), the clock of a clocked variable (0: none) and a periodic input Clock's
+   interval. */
 typedef struct {
     size_t capacity;
-    FmuValueReference size_vr;
+    size_t fixed_elements;
+    FmuValueReference size_vr[2];
     FmuValueReference clock_vr;
     double interval;
 } FmuVariable3;

@@ -161,15 +161,19 @@ def _start3(v: Variable) -> list[str]:
 
 
 def _table3(iface: ModelInterface) -> list[str]:
-    """fmu_variable3_table: per variable its capacity, the structural parameter sizing it,
-    its clock and (a Clock) its interval."""
+    """fmu_variable3_table: per variable its capacity, the product of its fixed dimensions,
+    the structural parameters sizing it, its clock and (a Clock) its interval."""
     vr = {v.name: v.value_reference for v in iface.variables}
     lines = ["", "const FmuVariable3 fmu_variable3_table[MODEL_N_VARIABLES + 1] = {",
-             "    {.capacity = 0, .size_vr = 0, .clock_vr = 0, .interval = 0.0},"]
+             "    {.capacity = 0, .fixed_elements = 0, .size_vr = {0, 0}, .clock_vr = 0, "
+             ".interval = 0.0},"]
     for v in iface.variables:
-        size = v.dimensions[0] if v.dimensions and isinstance(v.dimensions[0], str) else None
-        lines.append(f"    {{.capacity = {v.capacity}, "
-                     f".size_vr = {vr[size] if size else 0}, "
+        sizes = [vr[d] for d in v.dimensions if isinstance(d, str)] + [0, 0]
+        fixed = 1
+        for d in v.dimensions:
+            fixed *= d if isinstance(d, int) else 1
+        lines.append(f"    {{.capacity = {v.capacity}, .fixed_elements = {fixed}, "
+                     f".size_vr = {{{sizes[0]}, {sizes[1]}}}, "
                      f".clock_vr = {vr[v.clocks[0]] if v.clocks else 0}, "
                      f".interval = {_c_double(v.interval)}}}, /* {v.name} */")
     return [*lines, "};"]

@@ -64,6 +64,10 @@ INTEGER_RANGES: dict[str, tuple[int, int]] = {
 # Capacity (bytes, terminating NUL included for a String) of the stored String and Binary
 # values (FMU_STRING_CAPACITY, FMU_BINARY_CAPACITY of fmu_types.h).
 STRING_CAPACITY = 256
+# Arrays: stored flat in row-major order, with the product of their dimensions' capacities
+# (a structural parameter's: its max); FmuVariable3 holds two structural sizes.
+MAX_DIMENSIONS = 3
+MAX_STRUCTURAL_DIMENSIONS = 2
 BINARY_CAPACITY = 256
 # The clocks the framework supports: time-based periodic input clocks of a constant interval,
 # and output clocks (the FMU triggers them, e.g. at its own time events).
@@ -155,8 +159,8 @@ class Variable:
     value_reference: int
     derivative_of: str | None = None   # der(x) variables: the name of the state x
     items: tuple[str, ...] = ()        # FMI 3.0: an Integer's enumeration items (value = index)
-    # FMI 3.0-only tables: an array's one dimension (a size, or the name of the
-    # structuralParameter that sizes it), the clock a clocked variable belongs to, and a
+    # FMI 3.0-only tables: an array's dimensions (sizes, or names of the structuralParameters
+    # that size it), the clock a clocked variable belongs to, and a
     # Clock's interval variability and interval
     dimensions: tuple[int | str, ...] = ()
     clocks: tuple[str, ...] = ()
@@ -357,24 +361,26 @@ def _variable3(path: Path, index: int, raw: dict[str, Any], names: set[str],
         raise _fail(path, where, "only an Enumeration has `items`")
     start = raw.get("start")
     dims = raw.get("dimensions", [])
-    if not isinstance(dims, list) or len(dims) > 1 or not all(
+    if not isinstance(dims, list) or len(dims) > MAX_DIMENSIONS or not all(
             (isinstance(d, int) and not isinstance(d, bool) and d > 0) or isinstance(d, str)
-            for d in dims):
-        raise _fail(path, where, "`dimensions` must be one size > 0 or the name of a "
-                                 "structuralParameter (one-dimensional arrays)")
+            for d in dims) or sum(isinstance(d, str) for d in dims) > MAX_STRUCTURAL_DIMENSIONS:
+        raise _fail(path, where, f"`dimensions` lists at most {MAX_DIMENSIONS} sizes > 0 or "
+                                 f"names of structuralParameters (at most "
+                                 f"{MAX_STRUCTURAL_DIMENSIONS} of those)")
     capacity = 1
     if dims:
         if vtype not in ("Float32", "Float64") and vtype not in INTEGER_RANGES \
                 and vtype not in ("Int32", "Boolean"):
             raise _fail(path, where, "arrays of numbers and Booleans only")
-        if isinstance(dims[0], str):
-            size = earlier.get(dims[0])
-            if size is None or size.causality != "structuralParameter" or size.max is None:
-                raise _fail(path, where, f"dimension {dims[0]!r} must name an earlier "
-                                         f"structuralParameter with a `max`")
-            capacity = int(size.max)
-        else:
-            capacity = dims[0]
+        for d in dims:
+            if isinstance(d, str):
+                size = earlier.get(d)
+                if size is None or size.causality != "structuralParameter" or size.max is None:
+                    raise _fail(path, where, f"dimension {d!r} must name an earlier "
+                                             f"structuralParameter with a `max`")
+                capacity *= int(size.max)
+            else:
+                capacity *= d
     if causality == "structuralParameter":
         if vtype != "UInt64" or raw.get("min") is None or raw.get("max") is None or dims:
             raise _fail(path, where, "a structuralParameter is a scalar UInt64 with `min` and "
@@ -449,11 +455,11 @@ def _start3(path: Path, where: str, vtype: str, start: Any, dims: list[int | str
         return None
     values = start if isinstance(start, list) else [start]
     if dims:
-        if isinstance(dims[0], str) and len(values) != 1:
+        if any(isinstance(d, str) for d in dims) and len(values) != 1:
             raise _fail(path, where, "an array sized by a structural parameter has one start "
                                      "value (for every element)")
-        if isinstance(dims[0], int) and len(values) not in (1, dims[0]):
-            raise _fail(path, where, f"`start` needs 1 or {dims[0]} values")
+        if all(isinstance(d, int) for d in dims) and len(values) not in (1, capacity):
+            raise _fail(path, where, f"`start` needs 1 or {capacity} values (row-major)")
     elif isinstance(start, list):
         raise _fail(path, where, "a scalar has one `start` value")
     out: list[Any] = []

@@ -222,11 +222,12 @@ def _variable3(mv: ET.Element, v: Variable, vr: dict[str, int], iface: ModelInte
         attrs["maxSize"] = str(BINARY_CAPACITY)
     if v.start is not None and v.type not in ("String", "Binary"):
         values = v.start if isinstance(v.start, tuple) else (v.start,)
-        if v.dimensions and isinstance(v.dimensions[0], str):
-            # one value per element of the array's size at the structural parameter's start
-            values = values * int(iface.variable(v.dimensions[0]).start or 0)
-        elif v.dimensions and len(values) == 1:
-            values = values * int(v.dimensions[0])
+        if v.dimensions and len(values) == 1:
+            # one value per element (a structural parameter's size: its start)
+            count = 1
+            for d in v.dimensions:
+                count *= int(iface.variable(d).start or 0) if isinstance(d, str) else d
+            values = values * count
         attrs["start"] = " ".join(_value3(v, x) for x in values)
     element = "Enumeration" if v.items else FMI3_TYPES.get(v.type, v.type)
     e = ET.SubElement(mv, element, attrs)

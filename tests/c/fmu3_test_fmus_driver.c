@@ -103,7 +103,7 @@ static void normal_run(void)
         t = last;
         for (vr = 0; vr <= MODEL_N_VARIABLES; vr++) { /* the Float64 variables of fixed size */
             if (vr == 0 || (fmu_variable_table[vr].type == FMU_REAL &&
-                            fmu_variable3_table[vr].size_vr == 0)) {
+                            fmu_variable3_table[vr].size_vr[0] == 0)) {
                 expect(fmi3GetFloat64(c, &vr, 1, values,
                                       vr == 0 ? 1 : fmu_variable3_table[vr].capacity) == fmi3OK,
                        "get Float64");

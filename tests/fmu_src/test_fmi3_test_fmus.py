@@ -236,6 +236,9 @@ def test_types3_structural_parameter_sizes_the_arrays(types3: Loaded3, n: int) -
     fmu.setFloat64([vr["u_n"]], u)
     assert fmu.getFloat64([vr["y_n"]], nValues=n) == [2.0 * x for x in u]
     assert fmu.getFloat64([vr["y_n_sum"]]) == [2.0 * sum(u)]
+    # the n x 2 matrix, row-major: mat[i][j] = gain * u_n[i] * (j + 1)
+    assert fmu.getFloat64([vr["mat"]], nValues=2 * n) == [
+        2.0 * x * (j + 1) for x in u for j in range(2)]
     with pytest.raises(FMICallException):                 # the wrong size for n elements
         fmu.setFloat64([vr["u_n"]], [1.0] * (n + 1))
     fmu.freeInstance()
@@ -274,6 +277,9 @@ def test_types3_model_description_declares_the_arrays_and_types(types3: Loaded3)
     for name in ("u_n", "y_n"):
         assert by_name[name].dimensions[0].valueReference == n.valueReference
         assert by_name[name].shape == (3,)
+    mat = by_name["mat"]
+    assert mat.dimensions[0].valueReference == n.valueReference
+    assert mat.dimensions[1].start == 2 and mat.shape == (3, 2)
     assert by_name["label"].start == "hello"
 
 
@@ -304,6 +310,7 @@ def test_types3_through_fmpy_simulate(fmus: dict[str, Path]) -> None:
     assert (last["u8_out"], last["i16_out"], last["enum_out"], last["bool_out"]) == (0, 6, 0, False)
     assert last["label_length"] == 3 and last["u64_out"] == 10000000001
     assert list(last["y_fixed"]) == [3.0, 6.0, 9.0] and list(last["y_n"]) == [3.0, 3.0, 3.0]
+    assert last["mat"].tolist() == [[3.0, 6.0]] * 3
 
 
 # ---- Bounce3: time and state events, early return, termination, discards ----------------

@@ -3,7 +3,8 @@
  * not bool_in, enum_out the item after enum_in (blue -> red); label_length is the length of
  * the String parameter label, blob_size and blob_sum the size and byte sum of the Binary
  * parameter blob; y_fixed = gain * u_fixed (3 elements) and y_n = gain * u_n (n elements, n
- * the structural parameter), y_n_sum the sum of y_n. */
+ * the structural parameter), y_n_sum the sum of y_n, and the n x 2 matrix mat (row-major)
+ * mat[i][j] = gain * u_n[i] * (j + 1). */
 #include <string.h>
 
 #include "fmu_framework.h"
@@ -52,6 +53,8 @@ void model_calculate(FmuInstance *inst, ModelData *d)
     for (i = 0; i < (size_t)v->n; i++) { /* n lies in [1, 8], the arrays' capacity */
         v->y_n[i] = v->gain * v->u_n[i];
         total += v->y_n[i];
+        v->mat[2 * i] = v->y_n[i];      /* row i of the n x 2 matrix, row-major */
+        v->mat[2 * i + 1] = 2.0 * v->y_n[i];
     }
     v->y_n_sum = total;
 }
