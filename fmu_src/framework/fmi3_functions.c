@@ -2,7 +2,11 @@
    the shared logic of fmu_*.c: instances, initialisation, event and step mode, values of
    the types Float64, Int32 and Boolean (every other type has no variables), FMU states,
    directional and adjoint derivatives. Clocks, configuration mode, scheduled execution and
-   variable dependencies are not supported: those calls log why and return fmi3Error. */
+   variable dependencies are not supported: those calls log why and return fmi3Error.
+   MODEL_FMI3_EXTENDED (an FMI 3.0-only table: the framework's FMI 3.0 test FMUs) adds every
+   type and arrays (fmu_get/set_values3 of fmu_access.c), configuration mode, periodic input
+   and triggered output clocks with their intervals, early return at the model's own events
+   (fmu_step_event) and termination without a discard. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>

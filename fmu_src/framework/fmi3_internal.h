@@ -8,9 +8,10 @@
 /* FMI 3.0, section 3.2 (Model Exchange: 3.3, Co-Simulation: 4.2). Step mode is
    FMU_STATE_STEP_COMPLETE; event mode is Model Exchange's and, with eventModeUsed,
    Co-Simulation's; a discarded step leaves the instance in FMU_STATE_STEP_FAILED, where only
-   getters, FMU states, fmi3Terminate and fmi3Reset are allowed. Configuration and
-   reconfiguration mode are never entered (fmi3EnterConfigurationMode is refused: the FMUs
-   have no structural parameters), clock activation and intermediate update mode neither. */
+   getters, FMU states, fmi3Terminate and fmi3Reset are allowed. Configuration mode is
+   entered only by the FMUs of FMI 3.0-only tables (MODEL_FMI3_EXTENDED: structural
+   parameters; the others refuse fmi3EnterConfigurationMode); reconfiguration, clock
+   activation and intermediate update mode never. */
 #define MASK3_SetDebugLogging FMU_ANY_STATE
 #define MASK3_EnterInitializationMode FMU_STATE_INSTANTIATED
 #define MASK3_ExitInitializationMode FMU_STATE_INITIALIZATION

@@ -47,7 +47,7 @@
 /* The states of the FMI state machines (one bit each, for call masks): step complete (FMI
    3.0: step mode) and step failed are Co-Simulation's, continuous-time mode Model
    Exchange's, event mode Model Exchange's and (FMI 3.0, eventModeUsed) Co-Simulation's. FMI
-   3.0's configuration modes are never entered (no structural parameters). */
+   3.0's configuration mode only with MODEL_FMI3_EXTENDED (structural parameters). */
 typedef enum {
     FMU_STATE_INSTANTIATED = 1 << 0,
     FMU_STATE_INITIALIZATION = 1 << 1,
