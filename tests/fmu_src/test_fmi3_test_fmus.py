@@ -95,6 +95,20 @@ def test_co_simulation_only_with_event_mode(fmus: dict[str, Path], name: str) ->
     assert md.coSimulation.hasEventMode and md.coSimulation.mightReturnEarlyFromDoStep
 
 
+@pytest.mark.skipif(shutil.which("nm") is None, reason="needs nm (binutils)")
+@pytest.mark.parametrize("name", NAMES)
+def test_only_the_fmi3_api_is_exported(fmus: dict[str, Path], name: str,
+                                       tmp_path: Path) -> None:
+    with zipfile.ZipFile(fmus[name]) as z:
+        library = tmp_path / f"{name}.so"
+        library.write_bytes(z.read(f"binaries/x86_64-linux/{name}.so"))
+    out = subprocess.run(["nm", "-D", "--defined-only", str(library)], capture_output=True,
+                         text=True, check=True).stdout
+    symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
+    assert symbols and all(s.startswith("fmi3") for s in symbols), symbols
+    assert {"fmi3GetClock", "fmi3SetBinary", "fmi3EnterConfigurationMode"} <= set(symbols)
+
+
 # ---- Types3: every type, arrays, a structural parameter ---------------------------------
 
 INTEGERS = {  # name -> (type, start, setter/getter suffix)
