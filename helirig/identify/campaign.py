@@ -41,8 +41,6 @@ from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.worked import (
     LQG_PRINTED,
     LQG_TAKEOFF,
-    choose_reading,
-    cost_of,
     identified_values,
     redesign,
     run_estimate,
@@ -65,9 +63,8 @@ MULTISTART = 2
 #: is under N / 2 + NOISE_LEVEL standard deviations of it, sqrt(2 N) / 2, for N residuals
 NOISE_LEVEL = 6.0
 #: evaluations per stage of the growing horizon (0.5 s, 1 s, 2.5 s): the fits of the right
-#: reading take 40-170 each; a fit that needs more (the wrong reading's, as a rule) is not
-#: converged, and its reading is not kept
-CAMPAIGN_ITERATIONS = 200
+#: reading take 40-170 each; a fit that needs more ends where it is (its cost compared)
+CAMPAIGN_ITERATIONS = 300
 #: a window is fitted only when the measured arm stays this far from both stops (rad)
 STOP_MARGIN = 0.02
 
@@ -120,6 +117,23 @@ def at_noise_level(cost: float, residuals: int) -> bool:
     return cost < residuals / 2 + NOISE_LEVEL * math.sqrt(2 * residuals) / 2
 
 
+def final_cost(result: dict[str, Any]) -> float:
+    """Where a fit ended, converged or not (infinite when it failed): an upper bound of the
+    reading's optimum."""
+    if result.get("status") not in ("converged", "not converged"):
+        return math.inf
+    return float(result["cost"])
+
+
+def lower_cost(results: dict[bool, dict[str, Any]]) -> bool | None:
+    """The reading whose fit ended at the lower cost (None: both failed). A fit stopped by
+    the evaluation limit still bounds its reading's optimum from above, so a converged fit
+    far above the noise does not win against one stopped at it."""
+    costs = {r: final_cost(res) for r, res in results.items()}
+    best = min(costs, key=lambda r: costs[r])
+    return None if math.isinf(costs[best]) else best
+
+
 def _fit_both(folder: Path, log: Log, data: Path, windows: Sequence[tuple[float, float]],
               build: Path, multistart: int) -> dict[bool, dict[str, Any]]:
     results = {}
@@ -155,7 +169,7 @@ def one_rig(rig: Rig, build: Path = BUILD,
     """Everything for one rig, in a temporary folder (a dask task): the printed-model LQG's
     take-off and references on the rig, which is also the logged experiment; both readings
     fitted from Table 1 on the windows clear of the stops; when neither ends at the noise's
-    level, both again with MULTISTART further starts; the lower converged cost's reading
+    level, both again with MULTISTART further starts; the reading whose fit ended lower
     kept, the LQG redesigned on it and run on the rig."""
     began = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix=f"identify-{rig.name}-") as tmp:
@@ -173,13 +187,16 @@ def one_rig(rig: Rig, build: Path = BUILD,
                                                           & (log.t <= b + 1e-9)))
                                      for a, b in windows)
         results = _fit_both(folder, log, data, windows, build, 0)
-        reading = choose_reading(results)
-        fallback = reading is None or not at_noise_level(cost_of(results[reading]), residuals)
+        reading = lower_cost(results)
+        fallback = reading is None or not at_noise_level(final_cost(results[reading]),
+                                                         residuals)
         if fallback:
             results = _fit_both(folder, log, data, windows, build, MULTISTART)
-            reading = choose_reading(results)
-        costs = {r: cost_of(res) for r, res in results.items()}
-        common = {"noise_cost": residuals / 2, "multistart": fallback}
+            reading = lower_cost(results)
+        costs = {r: final_cost(res) for r, res in results.items()}
+        common = {"noise_cost": residuals / 2, "multistart": fallback,
+                  "converged": reading is not None
+                  and results[reading].get("status") == "converged"}
         if reading is None:
             return RigResult(rig, None, {}, costs, {}, printed, "no estimate converged",
                              seconds=time.perf_counter() - began, **common)

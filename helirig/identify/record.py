@@ -22,13 +22,14 @@ class RigResult:
     rig: Rig
     reading: bool | None                    # the reading kept (None: no estimate converged)
     estimates: dict[str, float]
-    costs: dict[bool, float]                # per reading (inf: not converged)
+    costs: dict[bool, float]                # per reading: where its fit ended (inf: failed)
     identified: dict[str, float]            # figures of the identified LQG
     printed: dict[str, float]               # figures of the printed-model LQG
     error: str = ""
     noise_cost: float = math.nan            # the cost the noise alone gives (N / 2)
     multistart: bool = False                # the fallback's further starts were needed
     seconds: float = math.nan
+    converged: bool = False                 # the kept reading's fit converged
 
     @property
     def identified_ok(self) -> bool:
@@ -58,7 +59,8 @@ def to_json(result: RigResult) -> dict[str, Any]:
             "noise_cost": _number(result.noise_cost), "multistart": result.multistart,
             "identified": {k: _number(v) for k, v in result.identified.items()},
             "printed": {k: _number(v) for k, v in result.printed.items()},
-            "error": result.error, "seconds": _number(result.seconds)}
+            "error": result.error, "seconds": _number(result.seconds),
+            "converged": result.converged}
 
 
 def from_json(line: dict[str, Any], rig: Rig) -> RigResult:
@@ -70,7 +72,8 @@ def from_json(line: dict[str, Any], rig: Rig) -> RigResult:
                      str(line["error"]),
                      math.nan if line["noise_cost"] is None else float(line["noise_cost"]),
                      bool(line["multistart"]),
-                     math.nan if line["seconds"] is None else float(line["seconds"]))
+                     math.nan if line["seconds"] is None else float(line["seconds"]),
+                     bool(line.get("converged", False)))
 
 
 def append_record(path: Path, result: RigResult) -> None:
