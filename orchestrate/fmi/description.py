@@ -101,15 +101,22 @@ class Variable:
 
 @dataclass(frozen=True)
 class Clock:
-    """An FMI 3.0 time-based periodic clock (``<Clock>``): its interval and shift [s] as the
-    model description states them (intervalDecimal, shiftDecimal)."""
+    """An FMI 3.0 clock (``<Clock>``): a time-based periodic one with its interval and shift
+    [s] as the model description states them (intervalDecimal, shiftDecimal), or a
+    triggered output clock (interval and shift 0: the FMU ticks it, the master reads it with
+    fmi3GetClock in every Event Mode)."""
 
     name: str
     vr: int
     causality: str                 # input (the master activates it) or output
-    interval_variability: str      # constant, fixed or tunable
+    interval_variability: str      # constant, fixed, tunable, or triggered (output only)
     interval: float
     shift: float = 0.0
+
+    @property
+    def triggered(self) -> bool:
+        """A triggered output clock (the FMU ticks it; no schedule)?"""
+        return self.interval_variability == "triggered"
 
 
 @dataclass(frozen=True)
@@ -407,13 +414,14 @@ def _clocked_by(attributes: dict[str, dict[str, str]]) -> dict[str, tuple[str, .
 
 
 def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]:
-    """The FMU's clocks; FmuFileError for one the master cannot activate (docs/scenario.md,
-    "FMI 3.0", clocks): not time-based periodic, no intervalDecimal, no event mode."""
+    """The FMU's clocks; FmuFileError for one the master cannot handle (docs/scenario.md,
+    "FMI 3.0", clocks): neither time-based periodic nor a triggered output clock, no
+    intervalDecimal, no event mode."""
     if md.fmiVersion == "2.0" or not any(str(mv.type) == "Clock" for mv in md.modelVariables):
         return ()
-    fix = ("export the FMU with time-based periodic clocks (intervalVariability constant, "
-           "fixed or tunable, with intervalDecimal), or run it in an importer that supports "
-           "triggered clocks")
+    fix = ("export the FMU with time-based periodic input clocks (intervalVariability "
+           "constant, fixed or tunable, with intervalDecimal) and triggered output clocks, or "
+           "run it in an importer that supports its clocks")
     cs = md.coSimulation
     if cs is None or not getattr(cs, "hasEventMode", False):
         raise FmuFileError("declares clocks but no event mode (hasEventMode); orchestrate "
@@ -423,6 +431,16 @@ def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]
         if a["tag"] != "Clock":
             continue
         kind = a.get("intervalVariability", "")
+        causality = a.get("causality", "local")
+        if kind == "triggered" and causality == "output":   # the FMU ticks it
+            out.append(Clock(name, int(a.get("valueReference", "0")), causality, kind, 0.0))
+            continue
+        if kind == "triggered":
+            raise FmuFileError(f"declares the {causality} clock {name} with "
+                               f"intervalVariability \"triggered\"; orchestrate activates "
+                               f"time-based periodic input clocks only (constant, fixed, "
+                               f"tunable) and reads triggered output clocks: a triggered "
+                               f"{causality} clock is not supported", fix)
         if kind not in _PERIODIC:
             raise FmuFileError(f"declares the clock {name} with intervalVariability "
                                f"\"{kind}\"; orchestrate activates time-based periodic clocks "
@@ -434,8 +452,8 @@ def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]
             raise FmuFileError(f"declares the periodic clock {name} without a positive "
                                f"intervalDecimal (and shiftDecimal >= 0); orchestrate needs "
                                f"the clock's ticks before the run", fix)
-        out.append(Clock(name, int(a.get("valueReference", "0")), a.get("causality", "local"),
-                         kind, interval, shift))
+        out.append(Clock(name, int(a.get("valueReference", "0")), causality, kind, interval,
+                         shift))
     return tuple(out)
 
 

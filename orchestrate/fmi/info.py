@@ -56,8 +56,9 @@ def describe(path: Path) -> str:
     for r in rows:
         lines.append("  " + "  ".join(r[i].ljust(widths[i]) for i in range(6)) + "  " + r[6])
     for c in model.clocks:
-        lines.append(f"  clock {c.name}: {c.causality}, {c.interval_variability}, ticks at "
-                     f"{c.shift!r} + n * {c.interval!r} s")
+        ticks = ("the FMU ticks it" if c.triggered
+                 else f"ticks at {c.shift!r} + n * {c.interval!r} s")
+        lines.append(f"  clock {c.name}: {c.causality}, {c.interval_variability}, {ticks}")
     feed = sorted(model.feedthrough_inputs())
     lines.append(f"  direct feedthrough from inputs: {', '.join(feed) if feed else 'none'}")
     return "\n".join(line.rstrip() for line in lines)

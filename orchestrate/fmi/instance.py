@@ -165,6 +165,10 @@ class Instance(ABC):
     on_tick: Callable[[Sequence[ClockTick], float], None] | None = None
     """Sets the clocked inputs of the ticking input clocks (in Event Mode, after they were
     set active, before the updates); the plan installs it (InstancePlan.set_clocked)."""
+    triggered: tuple[ClockTick, ...] = ()             # triggered output clocks (read)
+    on_output_tick: Callable[[Sequence[ClockTick], float], None] | None = None
+    """Gets the clocked outputs of the triggered output clocks that ticked (in Event Mode,
+    after the updates); the plan installs it (InstancePlan.get_clocked)."""
     intervals: dict[str, float]
     """Tunable clock -> its interval as the FMU last reported it (fmi3GetIntervalDecimal)."""
 

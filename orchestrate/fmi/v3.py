@@ -35,6 +35,12 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   interval, which the clock loop follows; ``clock_step``). The generated step loops emit the
   same for ticks on the communication points (algorithms._events); the clock loop
   (orchestrate.run.loop.clockloop) calls ``clock_step`` for the rest.
+* Triggered output clocks (``Instance.triggered``; the only output clocks FMI 3.0 allows):
+  in every Event Mode, after the input clocks and their clocked inputs are set and before
+  the updates, ``fmi3GetClock`` of each (an FMU reports a tick once, and FMUs built on the
+  framework deactivate every clock in ``fmi3UpdateDiscreteStates``); after the updates the
+  clocked outputs of those that ticked are got (``Instance.on_output_tick``), and not after
+  the steps: they hold their value between ticks.
 * ``Point`` (trim, linearize): Model Exchange, or Co-Simulation with directional derivatives.
 """
 
@@ -260,7 +266,14 @@ class Slave(Instance):
         whose ticks lie on the communication points, orchestrate.run.checks)."""
         dll: ctypes.CDLL = self.fmu.dll
         ticks: list[ClockTick] = []
+        self.triggered = tuple(   # read with fmi3GetClock in every Event Mode
+            ClockTick(name=clock.name, is_input=False, call=_raw(dll, "fmi3GetClock"),
+                      vrs=(ctypes.c_uint * 1)(clock.vr), n=ctypes.c_size_t(1),
+                      values=(ctypes.c_bool * 1)(False), shift=0, period=0)
+            for clock in self.model.clocks if clock.triggered)
         for clock in self.model.clocks:
+            if clock.triggered:
+                continue
             is_input = clock.causality == "input"
             name = "fmi3SetClock" if is_input else "fmi3GetClock"
             ticks.append(ClockTick(
@@ -315,11 +328,17 @@ class Slave(Instance):
                 self.component, clock.vrs, clock.n, clock.values), t)
         if inputs and self.on_tick is not None:
             self.on_tick(inputs, t)
+        for clock in self.triggered:   # which ticked (reported before the updates)
+            self.check(clock.call.name, clock.call.function(
+                self.component, clock.vrs, clock.n, clock.values), t)
         while True:
             self.check(ev.update.name, ev.update.function(self.component,
                                                           *ev.update_pointers), t)
             if not ev.again.value:
                 break
+        ticked = [c for c in self.triggered if c.values[0]]
+        if ticked and self.on_output_tick is not None:   # their clocked outputs, got now
+            self.on_output_tick(ticked, t)
         for clock in ticking:
             if not clock.is_input:
                 self.check(clock.call.name, clock.call.function(
@@ -465,7 +484,8 @@ class Slave(Instance):
         ends (``fmi3GetIntervalDecimal``, in Event Mode) must be the model description's,
         which the run's ticks follow: FmuFailure otherwise. A tunable clock's known interval
         is followed (``intervals``)."""
-        clocks = [c for c in self.model.clocks if c.interval_variability != "constant"]
+        clocks = [c for c in self.model.clocks
+                  if c.interval_variability not in ("constant", "triggered")]
         self.intervals = {}
         if not clocks:
             return

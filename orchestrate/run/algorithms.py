@@ -28,12 +28,13 @@ wide input connected to an Int32 output: one by one, as C converts int to long l
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import ctypes
+from collections.abc import Callable, Sequence
 
 from orchestrate.fmi.instance import ClockTick
 from orchestrate.fmi.names import Status
 from orchestrate.run.loop.loopsource import LoopWriter
-from orchestrate.run.plan import InstancePlan, Plan
+from orchestrate.run.plan import GetCall, InstancePlan, Plan
 from orchestrate.run.recorder import PRE
 
 GAUSS_SEIDEL = "gauss-seidel"
@@ -93,8 +94,10 @@ EVENT_TIME_TOL = 1e-9     # a step ending this close before the next time event 
 
 def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
     """Event Mode after the step, when the step needs it or reached the next time event:
-    enter it, update the discrete states until no update is needed again, back to Step
-    Mode; an update that ends the simulation stops the run as the step's termination."""
+    enter it, the input clocks that tick set active, the triggered output clocks got, update
+    the discrete states until no update is needed again, the clocked outputs of the
+    triggered clocks that ticked got, back to Step Mode; an update that ends the simulation
+    stops the run as the step's termination."""
     i, slave = inst.index, inst.slave
     ev = slave.events
     assert ev is not None
@@ -106,11 +109,20 @@ def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
     inner = w.when(indent, w.any_of(w.value(f"en{i}", ev.needed), due, *ticks))
     w.checked_call(inner, i, ev.enter.name, w.bind(f"eenter{i}", ev.enter.function), [comp])
     _clocks(w, inst, comp, inner, ticks, inputs=True)
+    for j, clock in enumerate(slave.triggered):   # which ticked (before the updates)
+        w.checked_call(inner, i, clock.call.name, w.bind(f"tclk{i}_{j}", clock.call.function),
+                       [comp, w.bind(f"tvr{i}_{j}", clock.vrs), w.bind(f"tn{i}_{j}", clock.n),
+                        w.bind(f"tv{i}_{j}", clock.values)])
     again = w.repeat(inner)
     w.checked_call(again, i, ev.update.name, w.bind(f"eupdate{i}", ev.update.function),
                    [comp, *(w.bind(f"eu{i}_{j}", p) for j, p in enumerate(ev.update_pointers))])
     w.until_not(again, w.value(f"ea{i}", ev.again))
     _clocks(w, inst, comp, inner, ticks, inputs=False)
+    for j, clock in enumerate(slave.triggered):   # its clocked outputs, got at its ticks
+        calls = inst.ticked.get(clock.name, ())
+        if calls:
+            flag = ctypes.c_bool.from_buffer(clock.values)
+            _get_calls(w, inst, w.when(inner, w.value(f"tk{i}_{j}", flag)), calls, f"t{j}_")
     w.stop_if(inner, i, slave.raw.do_step.name, f"eterm{i}", ev.terminate, int(Status.DISCARD))
     w.checked_call(inner, i, ev.leave.name, w.bind(f"eleave{i}", ev.leave.function), [comp])
 
@@ -137,16 +149,23 @@ def _clocks(w: LoopWriter, inst: InstancePlan, comp: str, indent: int, ticks: li
 
 
 def _gets(w: LoopWriter, inst: InstancePlan, indent: int) -> None:
+    _get_calls(w, inst, indent, inst.gets, "")
+
+
+def _get_calls(w: LoopWriter, inst: InstancePlan, indent: int, calls: Sequence[GetCall],
+               tag: str) -> None:
+    """The gets of calls (their bound names told apart by tag)."""
     i = inst.index
     comp = w.bind(f"c{i}", inst.slave.component)
-    for j, call in enumerate(inst.gets):
-        n = w.bind(f"gn{i}_{j}", call.n)
-        values = n if call.values is None else w.bind(f"gv{i}_{j}", call.values)
-        w.checked_call(indent, i, call.name, w.bind(f"get{i}_{j}", call.function),
-                       [comp, w.bind(f"gvr{i}_{j}", call.vrs), n,
-                        w.bind(f"gp{i}_{j}", call.pointer), *([values] if call.counted else [])])
+    for j, call in enumerate(calls):
+        n = w.bind(f"gn{tag}{i}_{j}", call.n)
+        values = n if call.values is None else w.bind(f"gv{tag}{i}_{j}", call.values)
+        w.checked_call(indent, i, call.name, w.bind(f"get{tag}{i}_{j}", call.function),
+                       [comp, w.bind(f"gvr{tag}{i}_{j}", call.vrs), n,
+                        w.bind(f"gp{tag}{i}_{j}", call.pointer),
+                        *([values] if call.counted else [])])
         if call.scratch is not None:   # values of a narrower C type: into the output bus
-            scratch = w.bind(f"gb{i}_{j}", call.scratch)
+            scratch = w.bind(f"gb{tag}{i}_{j}", call.scratch)
             for pos in range((call.values or call.n).value):
                 w.copy(indent, w.output(call.kind, call.lo + pos), f"{scratch}[{pos}]")
 

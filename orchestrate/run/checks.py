@@ -252,6 +252,8 @@ def clock_loop_reason(uses: Sequence[Use], step: float,
     splits = False
     for use in uses:
         for clock in use.model.clocks:
+            if clock.triggered:   # read in every Event Mode: no schedule
+                continue
             if clock.interval_variability == "tunable":
                 reasons.append(f"the clock {clock.name} of {use.name!r} is tunable")
                 splits = True

@@ -123,6 +123,9 @@ class InstancePlan:
     k_last_full: int     # last macro index k whose step of `multiple` ends by the stop time
     clocked: dict[str, tuple[SetCall, ...]] = field(default_factory=dict)
     """Input clock -> the sets of the clocked inputs it clocks (made only at its ticks)."""
+    ticked: dict[str, tuple[GetCall, ...]] = field(default_factory=dict)
+    """Triggered output clock -> the gets of the clocked outputs it clocks (made only in
+    the Event Mode where it ticked, after the updates)."""
 
     def check(self, name: str, status: int, t: float) -> None:
         self.slave.check(name, status, t)
@@ -144,6 +147,12 @@ class InstancePlan:
             for call in self.clocked.get(clock.name, ()):
                 self._set(call, buses, t)
 
+    def get_clocked(self, ticked: Sequence[ClockTick], t: float) -> None:
+        """The clocked outputs of the triggered output clocks that ticked, got into the
+        output bus (the instance's ``on_output_tick``: in Event Mode, after the updates)."""
+        for clock in ticked:
+            self._get(self.ticked.get(clock.name, ()), t)
+
     def _set(self, call: SetCall, buses: dict[tuple[str, str], NDArray[np.generic]],
              t: float) -> None:
         call.gather(buses)
@@ -156,7 +165,10 @@ class InstancePlan:
             *((call.values or call.n,) if call.counted else ())), t)
 
     def get_outputs(self, t: float) -> None:
-        for call in self.gets:
+        self._get(self.gets, t)
+
+    def _get(self, calls: Sequence[GetCall], t: float) -> None:
+        for call in calls:
             self.check(call.name, call.function(*call.args(self.slave.component)), t)
             if call.scratch is not None and call.target is not None:
                 call.target[:] = list(call.scratch)
@@ -213,6 +225,7 @@ class _Layout:
     gets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
     sets: dict[str, dict[str, list[Variable]]] = field(default_factory=dict)
     clocked: dict[str, dict[str, dict[str, list[Variable]]]] = field(default_factory=dict)
+    ticked: dict[str, dict[str, dict[str, list[Variable]]]] = field(default_factory=dict)
     stim_slot: dict[VarRef, int] = field(default_factory=dict)
 
     def take_out(self, ref: VarRef, kind: str) -> None:
@@ -232,6 +245,8 @@ def _layout(system: System) -> _Layout:
         lay.gets[name] = {t: [] for t in GROUPS}
         lay.sets[name] = {t: [] for t in GROUPS}
         lay.clocked[name] = {}
+        lay.ticked[name] = {}
+        triggered = {c.name for c in inst.model.clocks if c.triggered}
         # an array is got as a whole (FMI 3.0: one value reference, all its elements)
         wanted_arrays = {v.array for v in inst.model.variables.values()
                          if v.array is not None and (VarRef(name, v.name) in sources
@@ -247,7 +262,12 @@ def _layout(system: System) -> _Layout:
                 lay.sets[name][_group(var)].append(var)
             elif ref in sources or ref in recorded or (var.array is not None
                                                        and var.array in wanted_arrays):
-                lay.gets[name][_group(var)].append(var)
+                if var.clocks and set(var.clocks) <= triggered:   # got at its clock's ticks
+                    groups = lay.ticked[name].setdefault(var.clocks[0],
+                                                         {t: [] for t in GROUPS})
+                    groups[_group(var)].append(var)
+                else:
+                    lay.gets[name][_group(var)].append(var)
         for kind in GROUPS:
             for var in lay.gets[name][kind]:
                 lay.take_out(VarRef(name, var.name), kind)
@@ -257,6 +277,10 @@ def _layout(system: System) -> _Layout:
             for kind in GROUPS:
                 for var in groups[kind]:
                     lay.take_in(VarRef(name, var.name), kind)
+        for groups in lay.ticked[name].values():
+            for kind in GROUPS:
+                for var in groups[kind]:
+                    lay.take_out(VarRef(name, var.name), kind)
     for s in system.stimuli:
         lay.stim_slot[s.target] = lay.out_size[bus_kind(s.variable.type)]
         lay.out_size[bus_kind(s.variable.type)] += 1
@@ -323,10 +347,12 @@ def _set_calls(system: System, lay: _Layout, name: str, slave: Instance,
 
 
 def _get_calls(lay: _Layout, name: str, slave: Instance,
-               buses: dict[tuple[str, str], NDArray[np.generic]]) -> tuple[GetCall, ...]:
+               buses: dict[tuple[str, str], NDArray[np.generic]],
+               groups: dict[str, list[Variable]] | None = None) -> tuple[GetCall, ...]:
+    """The instance's gets per group (of `groups`: default its outputs got every step)."""
     calls: list[GetCall] = []
     for kind in GROUPS:
-        variables = lay.gets[name][kind]
+        variables = (lay.gets[name] if groups is None else groups)[kind]
         if not variables:
             continue
         lo = lay.out_slot[VarRef(name, variables[0].name)]
@@ -433,9 +459,12 @@ def build_plan(system: System, live: Instances,
             gets=_get_calls(lay, name, slave, buses), multiple=n,
             h=ctypes.c_double(n * system.step), k_last_full=system.n_steps - n,
             clocked={clock: _set_calls(system, lay, name, slave, buses, groups)
-                     for clock, groups in lay.clocked[name].items()})
+                     for clock, groups in lay.clocked[name].items()},
+            ticked={clock: _get_calls(lay, name, slave, buses, groups)
+                    for clock, groups in lay.ticked[name].items()})
         if inst.model.clocks:
             slave.on_tick = functools.partial(plans[name].set_clocked, buses)
+            slave.on_output_tick = plans[name].get_clocked
     times = row_times(system)
     recorder = Recorder(_columns(system, lay), len(times), buses, times=times,
                         every=system.record_every, whole=whole)
