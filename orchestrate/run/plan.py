@@ -199,6 +199,10 @@ class Plan:
         for inst in self.instances:
             for call in inst.sets:
                 call.gather(self.buses)
+                if call.scratch is not None:   # as the FMU would get them (Float32 ...)
+                    for pos, value in enumerate(call.target.tolist()):
+                        call.scratch[pos] = value
+                    call.target[:] = list(call.scratch)
 
 
 def _pointer(bus: NDArray[np.generic], lo: int) -> ctypes.c_void_p:
