@@ -1,7 +1,8 @@
 """orchestrate's FMI 3.0 import on the framework's own FMI 3.0 test FMUs (tests/fmus/fmi3/:
-Types3, Bounce3, Sampler3, built once a session with build_test_fmus3; docs/fmi3.md, "The
-framework's FMI 3.0 test FMUs"), each run against hand-computed values and, where the
-generated C loop applies, with the C and the Python loop writing byte-identical CSVs.
+Types3, Bounce3, Sampler3, built once a session by the fixture fw3 of conftest.py;
+docs/fmi3.md, "The framework's FMI 3.0 test FMUs"), each run against hand-computed values
+and, where the generated C loop applies, with the C and the Python loop writing
+byte-identical CSVs.
 fmpy.simulate_fmu on the same FMUs: test_framework_fmus3_fmpy.py."""
 
 from __future__ import annotations
@@ -13,18 +14,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from helirig.fmubuild.pipeline import build_test_fmus3
 from orchestrate import UserError, run_scenario, scenario_from_dict
 from orchestrate.fmi.description import read_model
 from orchestrate.run.recorder import read_csv
 
 TOL = 1e-9
-
-
-@pytest.fixture(scope="session")
-def fw3(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """The framework's FMI 3.0 test FMUs: name -> .fmu (built once a session)."""
-    return build_test_fmus3(tmp_path_factory.mktemp("fw3"))
 
 
 def _run(data: dict[str, Any], tmp: Path, name: str, loop: str) -> Any:
