@@ -201,7 +201,14 @@ class Slave(Instance):
     step's output arguments and its log."""
 
     version = VERSION
-    termination_said = "fmi3DoStep returned terminateSimulation = true"
+
+    @property
+    def termination_said(self) -> str:  # type: ignore[override]
+        """Which call asked to end the run: fmi3UpdateDiscreteStates (in the Event Mode
+        after a step) or fmi3DoStep."""
+        if self.events is not None and self.events.terminate.value:
+            return "fmi3UpdateDiscreteStates returned terminateSimulation = true"
+        return "fmi3DoStep returned terminateSimulation = true"
 
     def __init__(self, model: FmuModel, name: str, unzip_dir: Path):
         super().__init__(model, name)

@@ -205,6 +205,8 @@ def test_bounce3_state_and_time_events_without_early_return(fw3, tmp_path, step)
     result = _both(_bounce(fw3["Bounce3"], step), tmp_path, f"bounce_{step}")
     assert result.status == "terminated" and result.termination.instance == "b"
     assert result.termination.time == pytest.approx(0.9)
+    assert "fmi3UpdateDiscreteStates returned terminateSimulation = true" in \
+        str(result.termination)
     rows = read_csv(result.csv)
     assert len(rows) == round(0.9 / step) + 1 and rows["time"][-1] == pytest.approx(0.9)
     hand = _bounce_by_hand(rows["time"])
