@@ -13,7 +13,7 @@ clocked variables) is read from the XML with lxml.
 from __future__ import annotations
 
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -215,6 +215,15 @@ class FmuModel:
         return {name for deps in self.depends.values() for name in deps}
 
 
+def structural_range(model: FmuModel, name: str) -> tuple[int, int]:
+    """The sizes a structural parameter may take: its declared min (at least 1) and max
+    (read from the XML: fmpy keeps no min and max of a UInt64)."""
+    attributes = _variable_attributes(model.path).get(name, {})
+    low = max(1, int(attributes["min"])) if "min" in attributes else 1
+    high = int(attributes["max"]) if "max" in attributes else 2**64 - 1
+    return low, high
+
+
 def integer_range(var: Variable) -> tuple[int, int] | None:
     """The values an integer variable's type holds (Integer of FMI 2.0: Int32; Enumeration:
     Int32; FMI 3.0 Int8 ... UInt64); None for a variable of another type."""
@@ -367,6 +376,18 @@ def _states(md: Any) -> tuple[tuple[str, str], ...]:
     return tuple(pairs)
 
 
+def _shape(mv: Any, sizes: Mapping[str, int]) -> tuple[int, ...]:
+    """An array's sizes: each dimension's fixed start, or its structural parameter's value
+    (the one in sizes, else its start value)."""
+    shape: list[int] = []
+    for d in mv.dimensions:
+        if d.variable is None:
+            shape.append(int(d.start))
+        else:
+            shape.append(int(sizes.get(str(d.variable.name), int(d.variable.start))))
+    return tuple(shape)
+
+
 def _elements(array: Variable, shape: tuple[int, ...]) -> list[Variable]:
     """The elements of an array variable, row-major, named a[i] or a[i,j] (from 1), each
     with its start value when the array has one per element (or one for all)."""
@@ -457,10 +478,13 @@ def _clocks(md: Any, attributes: dict[str, dict[str, str]]) -> tuple[Clock, ...]
     return tuple(out)
 
 
-def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
+def read_model(path: Path, cosimulation: bool = True,
+               sizes: Mapping[str, int] | None = None) -> FmuModel:
     """Read an FMU's model description; FmuFileError when it is missing or no co-simulation
     FMU of a version in VERSIONS for this platform (cosimulation=False: Model Exchange also
-    does, for orchestrate trim and linearize)."""
+    does, for orchestrate trim and linearize). sizes: structural parameter -> the value the
+    master sets (in Configuration Mode), which sizes the arrays it dimensions instead of its
+    start value."""
     import fmpy  # the parser; loaded when the first FMU is read
 
     if not path.is_file():
@@ -515,7 +539,7 @@ def read_model(path: Path, cosimulation: bool = True) -> FmuModel:
         if not getattr(mv, "dimensions", None):
             variables[mv.name] = one
             continue
-        elements = _elements(one, tuple(int(n) for n in mv.shape))
+        elements = _elements(one, _shape(mv, sizes or {}))
         arrays[mv.name] = tuple(e.name for e in elements)
         for e in elements:
             variables[e.name] = e

@@ -26,7 +26,9 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   into it, a UInt32 through an array of its C type) and Boolean variables, and the elements
   of arrays of them, are recorded, connected and stimulated, and set exactly as parameters
   and start values; String and Binary variables are set as parameters and start values only
-  (``fmi3SetString``, ``fmi3SetBinary``).
+  (``fmi3SetString``, ``fmi3SetBinary``). Structural parameters the scenario sets are set
+  first, in Configuration Mode (``fmi3EnterConfigurationMode`` ... ``fmi3ExitConfigurationMode``);
+  the model's arrays are sized by them (orchestrate.fmi.description.read_model's sizes).
 * Time-based periodic clocks (``Instance.ticks``, ``schedule_clocks``): in the Event Mode
   after the step that ends at a tick (and at the end of the initialisation),
   ``fmi3SetClock`` for the input clocks that tick and then the sets of their clocked inputs
@@ -415,7 +417,19 @@ class Slave(Instance):
 
     def set_values(self, values: Sequence[tuple[Variable, object]], time: float) -> None:
         """Parameters and start values: one call per group, through the raw calls (String
-        through fmpy)."""
+        through fmpy); structural parameters first, in Configuration Mode."""
+        structural = [(v, x) for v, x in values if v.name in self.model.structural]
+        if structural:
+            self.call("fmi3EnterConfigurationMode", time,
+                      lambda: self.fmu.fmi3EnterConfigurationMode(self.fmu.component))
+            self._set_groups(structural, time)
+            self.call("fmi3ExitConfigurationMode", time,
+                      lambda: self.fmu.fmi3ExitConfigurationMode(self.fmu.component))
+        self._set_groups([(v, x) for v, x in values if v.name not in self.model.structural],
+                         time)
+
+    def _set_groups(self, values: Sequence[tuple[Variable, object]], time: float) -> None:
+        """The values, one call per group."""
         by_type: dict[str, list[tuple[int, object]]] = {}
         for var, value in self._whole_arrays(values):
             by_type.setdefault(var.fmi_type or var.type, []).append(

@@ -21,6 +21,7 @@ from orchestrate.fmi.description import (
     holds,
     integer_range,
     read_model,
+    structural_range,
     type_label,
     variable_hint,
 )
@@ -154,6 +155,33 @@ def _load_model(scenario: Scenario, name: str, cache: dict[Path, FmuModel],
     return model
 
 
+def _sized_model(scenario: Scenario, name: str, model: FmuModel,
+                 sized: dict[tuple[Path, tuple[tuple[str, int], ...]], FmuModel],
+                 cosimulation: bool) -> FmuModel:
+    """The model with its arrays sized by the structural parameters the instance's
+    parameters set (docs/scenario.md, "FMI 3.0", arrays); the model itself without any."""
+    entry = scenario.fmus[name]
+    sizes: list[tuple[str, int]] = []
+    for var_name in sorted(model.structural & set(entry.parameters)):
+        value = entry.parameters[var_name]
+        where = scenario.where("fmus", name, "parameters", var_name)
+        ref = VarRef(name, var_name)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise UserError(f"{ref} is a structural parameter: it takes an integer, not "
+                            f"{value!r}", where, "write the size as an integer")
+        low, high = structural_range(model, var_name)
+        if not low <= value <= high:
+            raise UserError(f"{ref} = {value!r} is outside the range the FMU declares, "
+                            f"[{low}, {high}]", where, f"choose a size in [{low}, {high}]")
+        sizes.append((var_name, value))
+    if not sizes:
+        return model
+    key = (model.path, tuple(sizes))
+    if key not in sized:
+        sized[key] = read_model(model.path, cosimulation, dict(sizes))
+    return sized[key]
+
+
 def _names_of(model: FmuModel, causalities: Iterable[str]) -> list[str]:
     wanted = set(causalities)
     return [v.name for v in model.variables.values() if v.causality in wanted]
@@ -239,6 +267,13 @@ def _instance_values(scenario: Scenario, name: str, model: FmuModel) -> list[
             if var is None:
                 wanted = ("parameter",) if section == "parameters" else ("input", "output")
                 raise _unknown_variable(ref, model, where, section, wanted)
+            if var.name in model.structural:   # sizes arrays: set in Configuration Mode
+                if section != "parameters":
+                    raise UserError(f"{ref} is a structural parameter", where,
+                                    "set it under parameters:")
+                values.append((var, _check_value(var, value, ref, scenario.where(
+                    "fmus", name, section, var_name), model)))
+                continue
             if not model.settable(var):
                 raise UserError(f"{ref} is {model.not_moved(var)}; it cannot be set either",
                                 where, "leave it at the FMU's start value")
@@ -497,8 +532,10 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
     cache: dict[Path, FmuModel] = {}
     instances: dict[str, InstanceDef] = {}
     points: dict[str, list[tuple[Variable, float]]] = {}
+    sized: dict[tuple[Path, tuple[tuple[str, int], ...]], FmuModel] = {}
     for name, entry in scenario.fmus.items():
         model = _load_model(scenario, name, cache, cosimulation)
+        model = _sized_model(scenario, name, model, sized, cosimulation)
         values = _instance_values(scenario, name, model)
         if entry.parameters_from is not None:   # the file's values unless parameters: names them
             values += [(v, x) for v, x in parameter_values(

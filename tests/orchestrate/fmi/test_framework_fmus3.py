@@ -126,12 +126,38 @@ def test_types3_string_binary_and_arrays(fw3, tmp_path):
         assert rows["t.y_n_sum"][k] == 3.0 * sum(u_n)
 
 
-def test_types3_structural_parameter_is_not_set(fw3, tmp_path):
-    """n sizes u_n, y_n and mat; orchestrate does not use Configuration Mode, so it keeps
-    its start value (3) and setting it is refused (exit 2)."""
+def test_types3_structural_parameter_sizes_the_arrays(fw3, tmp_path):
+    """n = 5 (a structural parameter, set in Configuration Mode): u_n, y_n and mat have 5
+    elements, columns y_n[1] ... y_n[5] and mat[1,1] ... mat[5,2]; u_n set from a list of
+    5, two elements stimulated; y_n = gain u_n, mat[i,j] = gain u_n[i] j."""
     assert read_model(fw3["Types3"]).structural == frozenset({"n"})
-    with pytest.raises(UserError, match=r"t\.n is a UInt64 variable of an FMI 3\.0 FMU"):
-        _run(_types(fw3["Types3"], parameters={"n": 5}), tmp_path, "n5", "python")
+    data = _types(fw3["Types3"], parameters={"n": 5, "gain": 3.0},
+                  start={"u_n": [1.0, 2.0, 3.0, 4.0, 5.0]})
+    data["stimuli"] = {"t.u_n[2]": {"type": "constant", "value": -1.0},
+                       "t.u_n[5]": {"type": "constant", "value": 0.5}}
+    data["stimuli"].update({f"t.u_n[{i}]": {"type": "constant", "value": float(i)}
+                            for i in (1, 3, 4)})   # an array input is set as a whole
+    rows = read_csv(_both(data, tmp_path, "n5").csv)
+    names = rows.dtype.names
+    assert [n for n in names if n.startswith("t.y_n[")] == [f"t.y_n[{i}]" for i in range(1, 6)]
+    assert [n for n in names if n.startswith("t.mat[")] == [
+        f"t.mat[{i},{j}]" for i in range(1, 6) for j in (1, 2)]
+    u_n = [1.0, -1.0, 3.0, 4.0, 0.5]
+    assert set(rows["t.n"]) == {5}
+    for i in range(1, 6):
+        assert set(rows[f"t.y_n[{i}]"]) == {3.0 * u_n[i - 1]}
+        for j in (1, 2):
+            assert set(rows[f"t.mat[{i},{j}]"]) == {3.0 * u_n[i - 1] * j}
+    assert set(rows["t.y_n_sum"]) == {3.0 * sum(u_n)}
+
+
+@pytest.mark.parametrize(("section", "value", "message"), [
+    ("parameters", 9, r"t\.n = 9 is outside the range the FMU declares, \[1, 8\]"),
+    ("parameters", 2.5, r"t\.n is a structural parameter: it takes an integer"),
+    ("start", 4, r"t\.n is a structural parameter")])
+def test_types3_structural_parameter_refused_values(fw3, tmp_path, section, value, message):
+    with pytest.raises(UserError, match=message):
+        _run(_types(fw3["Types3"], **{section: {"n": value}}), tmp_path, "n_bad", "python")
 
 
 def test_types3_to_types3_lossless_connections(fw3, tmp_path):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from orchestrate import UserError, run_scenario, scenario_from_dict
+from orchestrate import run_scenario, scenario_from_dict
 from orchestrate.run.recorder import read_csv
 
 
@@ -76,15 +76,16 @@ def test_fmpy_agrees_on_types3_scalars_string_binary_and_arrays(fw3, tmp_path):
                                        for i in (1, 2, 3)]
 
 
-def test_fmpy_fails_on_a_structural_parameter_orchestrate_refuses_it(fw3, tmp_path):
+def test_fmpy_fails_on_a_structural_parameter_orchestrate_sizes_the_arrays(fw3, tmp_path):
     """n = 5: fmpy sets it in the instantiated state (the FMU takes it) but sizes its gets
     from the model description's n = 3, which the FMU refuses (fmi3GetFloat64 returns
-    Error); orchestrate refuses to set a structural parameter (exit 2)."""
+    Error); orchestrate sets it in Configuration Mode and records 5 elements of y_n."""
     with pytest.raises(FMICallException, match=r"fmi3GetFloat64 failed with status 3"):
         _simulate(fw3["Types3"], stop_time=0.2, output_interval=0.1, start_values={"n": 5})
-    with pytest.raises(UserError, match=r"t\.n is a UInt64 variable"):
-        _orchestrate({"fmus": {"t": {"path": str(fw3["Types3"]), "parameters": {"n": 5}}},
-                      "experiment": {"stop": 0.2, "step": 0.1}}, tmp_path, "n5")
+    ours = _orchestrate({"fmus": {"t": {"path": str(fw3["Types3"]), "parameters": {"n": 5}}},
+                         "experiment": {"stop": 0.2, "step": 0.1}}, tmp_path, "n5")
+    assert ours.ok and "t.y_n[5]" in ours.data.dtype.names
+    assert ours.data["t.y_n_sum"][-1] == 5 * 2.0       # u_n[4], u_n[5] start at 1.0 as well
 
 
 # ---- Bounce3 ----------------------------------------------------------------------------

@@ -351,9 +351,11 @@ def test_arrays_are_recorded_connected_and_set_element_by_element(gain3, tmp_pat
     with pytest.raises(UserError, match=r"g\.vb is an array of 3 elements; name one "
                                          r"\(vb\[1\] \.\.\. vb\[3\]\)"):
         run_scenario(scenario_from_dict(whole, base_dir=tmp_path))
-    structural = {**data, "fmus": {"g": {"path": str(gain3), "parameters": {"nrows": 3}},
+    # a structural parameter is set under parameters: (in Configuration Mode: the sizes of the
+    # framework's Types3: test_framework_fmus3.py), not as a start value
+    structural = {**data, "fmus": {"g": {"path": str(gain3), "start": {"nrows": 3}},
                                    "h": {"path": str(gain3)}}}
-    with pytest.raises(UserError, match=r"g\.nrows"):
+    with pytest.raises(UserError, match=r"g\.nrows is a structural parameter"):
         run_scenario(scenario_from_dict(structural, base_dir=tmp_path))
 
 
