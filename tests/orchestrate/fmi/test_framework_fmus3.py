@@ -354,3 +354,25 @@ def test_a_triggered_input_clock_is_refused(fw3, tmp_path):
                                         r'"triggered"; orchestrate activates time-based '
                                         r"periodic input clocks only"):
         _run(_sampler(edited, 0.1, 1.0, False), tmp_path, "trig_in", "python")
+
+
+def test_a_triggered_clock_s_output_connected_and_described(fw3, tmp_path):
+    """z_c, clocked by the triggered out_clock, is got in the Event Mode where it ticked
+    and moves on from there as any output: s.z_c -> t.i32_in (Gauss-Seidel, s first: t
+    sees it in the same macro step), t.i32_out = z_c + 1; ``describe`` (orchestrate info)
+    names the clock as triggered."""
+    from orchestrate.fmi.info import describe
+
+    data = {"fmus": {"s": {"path": str(fw3["Sampler3"])}, "t": {"path": str(fw3["Types3"])}},
+            "connections": ["s.z_c -> t.i32_in"], "experiment": {"stop": 1.0, "step": 0.1},
+            "output": {"record": ["s.z_c", "s.out_ticks", "t.i32_in", "t.i32_out"]}}
+    rows = read_csv(_both(data, tmp_path, "z_c_connected").csv)
+    z_c = [0, 0, 0, 4, 4, 6, 6, 6, 9, 9, 11]
+    assert list(rows["s.z_c"]) == z_c
+    # the row of t_k holds the input set for the step from t_k, after s stepped to t_k+1
+    # (the last row: from the last outputs); t's output at t_k+1 is that input + 1
+    assert list(rows["t.i32_in"]) == z_c[1:] + z_c[-1:]
+    assert list(rows["t.i32_out"][1:]) == [z + 1 for z in z_c[1:]]
+    text = describe(fw3["Sampler3"])
+    assert "clock out_clock: output, triggered, the FMU ticks it" in text
+    assert "clock in_clock: input, constant, ticks at 0.0 + n * 0.1 s" in text
