@@ -96,6 +96,14 @@ class ClockTick:
     interval_s: float = 0.0
     shift_s: float = 0.0
     tunable: bool = False
+    after: ctypes.Array[ctypes.c_bool] | None = None
+    """A triggered output clock's second reading, after the updates (``values``: the
+    first, before them); it ticked when either is true."""
+
+    @property
+    def ticked(self) -> bool:
+        """Did the triggered output clock tick (either reading true)?"""
+        return bool(self.values[0] or (self.after is not None and self.after[0]))
 
     @property
     def at_start(self) -> bool:

@@ -38,10 +38,11 @@ What the master uses of FMI 3.0 (docs/scenario.md, "FMI 3.0"):
   same for ticks on the communication points (algorithms._events); the clock loop
   (orchestrate.run.loop.clockloop) calls ``clock_step`` for the rest.
 * Triggered output clocks (``Instance.triggered``; the only output clocks FMI 3.0 allows):
-  in every Event Mode, after the input clocks and their clocked inputs are set and before
-  the updates, ``fmi3GetClock`` of each (an FMU reports a tick once, and FMUs built on the
-  framework deactivate every clock in ``fmi3UpdateDiscreteStates``); after the updates the
-  clocked outputs of those that ticked are got (``Instance.on_output_tick``), and not after
+  in every Event Mode, ``fmi3GetClock`` of each after the input clocks and their clocked
+  inputs are set and before the updates (FMUs built on the framework deactivate every clock
+  in ``fmi3UpdateDiscreteStates``), and again after the updates (an FMU may report a tick
+  there); a clock ticked when either reading is true. After the updates the clocked
+  outputs of those that ticked are got (``Instance.on_output_tick``), and not after
   the steps: they hold their value between ticks.
 * ``Point`` (trim, linearize): Model Exchange, or Co-Simulation with directional derivatives.
 """
@@ -278,7 +279,8 @@ class Slave(Instance):
         self.triggered = tuple(   # read with fmi3GetClock in every Event Mode
             ClockTick(name=clock.name, is_input=False, call=_raw(dll, "fmi3GetClock"),
                       vrs=(ctypes.c_uint * 1)(clock.vr), n=ctypes.c_size_t(1),
-                      values=(ctypes.c_bool * 1)(False), shift=0, period=0)
+                      values=(ctypes.c_bool * 1)(False), shift=0, period=0,
+                      after=(ctypes.c_bool * 1)(False))
             for clock in self.model.clocks if clock.triggered)
         for clock in self.model.clocks:
             if clock.triggered:
@@ -345,7 +347,10 @@ class Slave(Instance):
                                                           *ev.update_pointers), t)
             if not ev.again.value:
                 break
-        ticked = [c for c in self.triggered if c.values[0]]
+        for clock in self.triggered:   # and after them (an FMU may report it then)
+            self.check(clock.call.name, clock.call.function(
+                self.component, clock.vrs, clock.n, clock.after), t)
+        ticked = [c for c in self.triggered if c.ticked]
         if ticked and self.on_output_tick is not None:   # their clocked outputs, got now
             self.on_output_tick(ticked, t)
         for clock in ticking:

@@ -95,9 +95,9 @@ EVENT_TIME_TOL = 1e-9     # a step ending this close before the next time event 
 def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
     """Event Mode after the step, when the step needs it or reached the next time event:
     enter it, the input clocks that tick set active, the triggered output clocks got, update
-    the discrete states until no update is needed again, the clocked outputs of the
-    triggered clocks that ticked got, back to Step Mode; an update that ends the simulation
-    stops the run as the step's termination."""
+    the discrete states until no update is needed again, the triggered output clocks got
+    again, the clocked outputs of those that ticked (either reading) got, back to Step Mode;
+    an update that ends the simulation stops the run as the step's termination."""
     i, slave = inst.index, inst.slave
     ev = slave.events
     assert ev is not None
@@ -118,11 +118,18 @@ def _events(w: LoopWriter, inst: InstancePlan, comp: str, indent: int) -> None:
                    [comp, *(w.bind(f"eu{i}_{j}", p) for j, p in enumerate(ev.update_pointers))])
     w.until_not(again, w.value(f"ea{i}", ev.again))
     _clocks(w, inst, comp, inner, ticks, inputs=False)
+    for j, clock in enumerate(slave.triggered):   # read again after the updates
+        assert clock.after is not None
+        w.checked_call(inner, i, clock.call.name, w.bind(f"tclk{i}_{j}", clock.call.function),
+                       [comp, w.bind(f"tvr{i}_{j}", clock.vrs), w.bind(f"tn{i}_{j}", clock.n),
+                        w.bind(f"ta{i}_{j}", clock.after)])
     for j, clock in enumerate(slave.triggered):   # its clocked outputs, got at its ticks
         calls = inst.ticked.get(clock.name, ())
         if calls:
-            flag = ctypes.c_bool.from_buffer(clock.values)
-            _get_calls(w, inst, w.when(inner, w.value(f"tk{i}_{j}", flag)), calls, f"t{j}_")
+            assert clock.after is not None
+            before = w.value(f"tk{i}_{j}", ctypes.c_bool.from_buffer(clock.values))
+            after = w.value(f"tka{i}_{j}", ctypes.c_bool.from_buffer(clock.after))
+            _get_calls(w, inst, w.when(inner, w.any_of(before, after)), calls, f"t{j}_")
     w.stop_if(inner, i, slave.raw.do_step.name, f"eterm{i}", ev.terminate, int(Status.DISCARD))
     w.checked_call(inner, i, ev.leave.name, w.bind(f"eleave{i}", ev.leave.function), [comp])
 
