@@ -17,6 +17,7 @@ archive      FMUs and SSP packages checked before they are extracted, and extrac
 binary       an FMU's library checked before it is loaded (what the version module needs)
 v2           FMI 2.0 on fmpy.fmi2
 v3           FMI 3.0 Co-Simulation on fmpy.fmi3 (docs/scenario.md, "FMI 3.0")
+v3_point     FMI 3.0 at operating points (trim, linearize), on v3's library and names
 info         an FMU's interface table (``orchestrate info``)
 
 Nothing outside this package imports fmpy's version modules or names an FMI version's

@@ -18,6 +18,7 @@ from orchestrate.fmi.description import FmuModel
 from orchestrate.fmi.instance import Instance, PointInstance, PointLog
 
 _MODULES = {"2.0": "orchestrate.fmi.v2", "3.0": "orchestrate.fmi.v3"}
+_POINTS = {"2.0": "orchestrate.fmi.v2", "3.0": "orchestrate.fmi.v3_point"}
 
 
 def version_module(model: FmuModel) -> ModuleType:
@@ -62,16 +63,21 @@ def open_instance(model: FmuModel, name: str, unzip_dir: Path) -> Instance:
     return instance
 
 
+def points_module(model: FmuModel) -> ModuleType:
+    """The module that makes the model's instances at operating points (imported when first
+    needed): orchestrate.fmi.v2 for FMI 2.0, orchestrate.fmi.v3_point for FMI 3.0."""
+    return importlib.import_module(_POINTS[model.fmi_version])
+
+
 def has_points(model: FmuModel) -> bool:
-    """Does the model's version module make instances at operating points (trim,
-    linearize)?"""
-    return hasattr(version_module(model), "Point")
+    """Does the model's version make instances at operating points (trim, linearize)?"""
+    return hasattr(points_module(model), "Point")
 
 
 def has_native_points(model: FmuModel) -> bool:
     """Do the model's instances at points offer compiled access (``PointInstance.native``,
     which orchestrate.estimate's sensitivities need)?"""
-    point = getattr(version_module(model), "Point", None)
+    point = getattr(points_module(model), "Point", None)
     return point is not None and point.native is not PointInstance.native
 
 
@@ -79,6 +85,6 @@ def open_point(model: FmuModel, unzip_dir: Path, name: str, model_exchange: bool
                log: PointLog) -> PointInstance:
     """An instance for evaluations at points (Model Exchange or Co-Simulation); raises
     when the FMU does not instantiate (log.last_problem says why)."""
-    point: PointInstance = version_module(model).Point(model, unzip_dir, name,
-                                                       model_exchange, log)
+    point: PointInstance = points_module(model).Point(model, unzip_dir, name,
+                                                      model_exchange, log)
     return point
