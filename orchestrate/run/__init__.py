@@ -7,6 +7,7 @@ or C, ``loop/``) steps the instances, the recorder keeps the values.
 
 system          instances, variables, connections, the ``instance.variable`` resolver, live
                 instances
+models          each instance's model read from its FMU, sized by its structural parameters
 graph           variable references, connections, Gauss-Seidel order, algebraic loops
 arrays          FMI 3.0 arrays: connections element by element, inputs set as a whole
 checks          checks before the run: declared ranges, capability flags, result size

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from orchestrate.fmi.description import Variable
 from orchestrate.fmi.instance import ClockTick, Instance, RawFunction
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL, WIDE, FmuFailure
-from orchestrate.run.buses import BUS_DTYPES, KINDS, bus_kind, wide_bits
+from orchestrate.run.loop.buses import BUS_DTYPES, KINDS, bus_kind, wide_bits
 from orchestrate.run.loop.loopsource import StepFailed
 from orchestrate.run.recorder import POST, PRE, Column, Recorder
 from orchestrate.run.staging import Stimuli

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.fmi.names import BOOLEAN, INTEGER, REAL
-from orchestrate.run.buses import KINDS, bus_kind
+from orchestrate.run.loop.buses import KINDS, bus_kind
 from orchestrate.run.loop.loopsource import LoopWriter
 
 PRE, POST = "pre", "post"

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from orchestrate.run.buses import wide_bits
+from orchestrate.run.loop.buses import wide_bits
 from orchestrate.run.loop.loopsource import LoopWriter
 from orchestrate.run.system import StimulusDef
 from orchestrate.scenario.stimuli import evaluate, exact

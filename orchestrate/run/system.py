@@ -15,13 +15,10 @@ from types import TracebackType
 
 from orchestrate.errors import Location, UserError, close_matches
 from orchestrate.fmi.description import (
-    FmuFileError,
     FmuModel,
     Variable,
     holds,
     integer_range,
-    read_model,
-    structural_range,
     type_label,
     variable_hint,
 )
@@ -43,6 +40,7 @@ from orchestrate.run.checks import (
     settable_value,
 )
 from orchestrate.run.graph import Connection, VarRef, find_algebraic_loop, gauss_seidel_order
+from orchestrate.run.models import load_model, sized_model
 from orchestrate.run.signals import PanelSpec, Signal, Wiring, check_panels
 from orchestrate.scenario.parameter_file import parameter_values
 from orchestrate.scenario.point import start_values
@@ -127,59 +125,6 @@ class System:
 
 
 # ---- building ------------------------------------------------------------------------------
-
-
-def _fmu_path(scenario: Scenario, name: str) -> Path:
-    return (scenario.base_dir / scenario.fmus[name].path).resolve()
-
-
-def _load_model(scenario: Scenario, name: str, cache: dict[Path, FmuModel],
-                cosimulation: bool = True) -> FmuModel:
-    path = _fmu_path(scenario, name)
-    if path in cache:
-        return cache[path]
-    where = scenario.where("fmus", name, "path")
-    written = scenario.fmus[name].path
-    try:
-        model = read_model(path, cosimulation)
-    except FmuFileError as exc:
-        if exc.message == "not found" and "build" in Path(written).parts:
-            raise UserError(f"FMU {written} ({path}) not found; build the FMUs first: "
-                            "python build_fmu.py", where,
-                            "run python build_fmu.py in the repository root") from None
-        fix = exc.fix
-        if exc.message == "not found":
-            fix = f"check the path; it is relative to the scenario's folder {scenario.base_dir}"
-        raise UserError(f"FMU {written} ({path}) {exc.message}", where, fix) from None
-    cache[path] = model
-    return model
-
-
-def _sized_model(scenario: Scenario, name: str, model: FmuModel,
-                 sized: dict[tuple[Path, tuple[tuple[str, int], ...]], FmuModel],
-                 cosimulation: bool) -> FmuModel:
-    """The model with its arrays sized by the structural parameters the instance's
-    parameters set (docs/scenario.md, "FMI 3.0", arrays); the model itself without any."""
-    entry = scenario.fmus[name]
-    sizes: list[tuple[str, int]] = []
-    for var_name in sorted(model.structural & set(entry.parameters)):
-        value = entry.parameters[var_name]
-        where = scenario.where("fmus", name, "parameters", var_name)
-        ref = VarRef(name, var_name)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise UserError(f"{ref} is a structural parameter: it takes an integer, not "
-                            f"{value!r}", where, "write the size as an integer")
-        low, high = structural_range(model, var_name)
-        if not low <= value <= high:
-            raise UserError(f"{ref} = {value!r} is outside the range the FMU declares, "
-                            f"[{low}, {high}]", where, f"choose a size in [{low}, {high}]")
-        sizes.append((var_name, value))
-    if not sizes:
-        return model
-    key = (model.path, tuple(sizes))
-    if key not in sized:
-        sized[key] = read_model(model.path, cosimulation, dict(sizes))
-    return sized[key]
 
 
 def _names_of(model: FmuModel, causalities: Iterable[str]) -> list[str]:
@@ -534,8 +479,8 @@ def build_system(scenario: Scenario, cosimulation: bool = True) -> System:
     points: dict[str, list[tuple[Variable, float]]] = {}
     sized: dict[tuple[Path, tuple[tuple[str, int], ...]], FmuModel] = {}
     for name, entry in scenario.fmus.items():
-        model = _load_model(scenario, name, cache, cosimulation)
-        model = _sized_model(scenario, name, model, sized, cosimulation)
+        model = load_model(scenario, name, cache, cosimulation)
+        model = sized_model(scenario, name, model, sized, cosimulation)
         values = _instance_values(scenario, name, model)
         if entry.parameters_from is not None:   # the file's values unless parameters: names them
             values += [(v, x) for v, x in parameter_values(

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from orchestrate.run.algorithms import emit_macro_step
-from orchestrate.run.buses import KINDS
+from orchestrate.run.loop.buses import KINDS
 from orchestrate.run.loop.ccompile import library
 from orchestrate.run.loop.csource import CLoopWriter
 from orchestrate.run.loop.loopsource import Recovery, StepFailed, run_chunks

@@ -25,7 +25,7 @@ from typing import Any
 
 from orchestrate.fmi.instance import C_TRUE
 from orchestrate.run.algorithms import emit_macro_step
-from orchestrate.run.buses import KINDS
+from orchestrate.run.loop.buses import KINDS
 from orchestrate.run.loop.ccompile import CompileError
 from orchestrate.run.loop.clockloop import ClockLoop
 from orchestrate.run.loop.cloop import CompiledLoop
