@@ -167,7 +167,7 @@ def plot(results: Sequence[RigResult], path: Path) -> Path:
         ax.axhline(5.0, color="k", lw=0.8, ls="--", label="target 5 mrad")
         ok = sum(r.identified_ok for r in group)
         ax.set_title(f"{'corrected' if reading else 'printed'} rigs: identified LQG meets "
-                     f"every target on {ok} of {len(group)}")
+                     f"every target on {ok} of {len(group)}", fontsize=10)
         ax.set_xlabel("rig (sorted by the printed-model LQG's coupling)")
         ax.grid(True, which="both", lw=0.3)
     axes[0].set_ylabel(key)
