@@ -183,6 +183,19 @@ def _pointers(*values: ctypes.c_bool | ctypes.c_double) -> tuple[ctypes.c_void_p
     return tuple(ctypes.c_void_p(ctypes.addressof(v)) for v in values)
 
 
+def log_callback(forward: Callable[[int, str, str], None]) -> fmi3LogMessageCallback:
+    """The FMI 3.0 logger callback of one instance: each message decoded and handed to
+    forward(status, category, text); an exception never crosses into C."""
+    def message(_env: object, status: int, category: bytes | None,
+                text: bytes | None) -> None:
+        try:
+            forward(status, (category or b"").decode("utf-8", "replace"),
+                    (text or b"").decode("utf-8", "replace"))
+        except Exception:  # pragma: no cover - never let an exception cross into C
+            logging.getLogger("orchestrate").exception("while forwarding an FMU log message")
+    return fmi3LogMessageCallback(message)
+
+
 def _load(model: FmuModel, unzip_dir: Path, name: str,
           model_exchange: bool = False) -> FMU3Slave | FMU3Model:
     """The fmpy object of an instance; loads the FMU's binary (the one place a library is
@@ -216,16 +229,7 @@ class Slave(Instance):
         super().__init__(model, name)
         log = self.log
 
-        def message(_env: object, status: int, category: bytes | None,
-                    text: bytes | None) -> None:
-            try:
-                log.message(status, (category or b"").decode("utf-8", "replace"),
-                            (text or b"").decode("utf-8", "replace"))
-            except Exception:  # pragma: no cover - never let an exception cross into C
-                logging.getLogger("orchestrate").exception("while forwarding an FMU log "
-                                                           "message")
-
-        self._logger = fmi3LogMessageCallback(message)
+        self._logger = log_callback(log.message)
         self._intermediate = fmi3IntermediateUpdateCallback()
         self.fmu = _load(model, unzip_dir, name)
         resources = str(unzip_dir / "resources") + "/"

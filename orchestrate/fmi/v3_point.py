@@ -6,16 +6,15 @@ and the names of the calls are those of orchestrate.fmi.v3."""
 from __future__ import annotations
 
 import ctypes
-import logging
 from collections.abc import Sequence
 from pathlib import Path
 
-from fmpy.fmi3 import FMU3Model, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
+from fmpy.fmi3 import FMU3Model, fmi3IntermediateUpdateCallback
 
 from orchestrate.fmi.description import FmuModel, Variable
 from orchestrate.fmi.instance import PointInstance, PointLog
 from orchestrate.fmi.names import INTEGER, REAL
-from orchestrate.fmi.v3 import _load, call_name
+from orchestrate.fmi.v3 import _load, call_name, log_callback
 
 _SETTERS = {REAL: "Float64", INTEGER: "Int32", "Enumeration": "Int64"}   # else the type's name
 
@@ -32,16 +31,7 @@ class Point(PointInstance):
         self.log = log
         self.model = model
 
-        def message(_env: object, status: int, category: bytes | None,
-                    text: bytes | None) -> None:
-            try:
-                log.message(status, (category or b"").decode("utf-8", "replace"),
-                            (text or b"").decode("utf-8", "replace"))
-            except Exception:  # pragma: no cover - never let an exception cross into C
-                logging.getLogger("orchestrate").exception("while forwarding an FMU log "
-                                                           "message")
-
-        self._logger = fmi3LogMessageCallback(message)
+        self._logger = log_callback(log.message)
         self._intermediate = fmi3IntermediateUpdateCallback()
         self.fmu = _load(model, unzip_dir, name, model_exchange)
         resources = (str(unzip_dir / "resources") + "/").encode("utf-8")
