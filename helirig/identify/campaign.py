@@ -27,23 +27,18 @@ import yaml
 
 from helirig import ROOT
 from helirig.design.closed_loop_figures import figures
-from helirig.identify.experiment import (
-    SIGMA,
-    T_END,
-    estimation_file,
-    plant_scenario,
-    start_guess,
-    write_data,
-)
+from helirig.identify.experiment import SIGMA, T_END, within, write_data
 from helirig.identify.loop import BUILD, Log
 from helirig.identify.record import RigResult, append_record, read_record
 from helirig.identify.rig import UNCERTAIN, Rig
 from helirig.identify.worked import (
     LQG_PRINTED,
     LQG_TAKEOFF,
+    choose_reading,
+    final_cost,
+    fit_readings,
     identified_values,
     redesign,
-    run_estimate,
 )
 from helirig.reference.stops import Stops
 from orchestrate import run_scenario, scenario_from_dict
@@ -117,39 +112,6 @@ def at_noise_level(cost: float, residuals: int) -> bool:
     return cost < residuals / 2 + NOISE_LEVEL * math.sqrt(2 * residuals) / 2
 
 
-def final_cost(result: dict[str, Any]) -> float:
-    """Where a fit ended, converged or not (infinite when it failed): an upper bound of the
-    reading's optimum."""
-    if result.get("status") not in ("converged", "not converged"):
-        return math.inf
-    return float(result["cost"])
-
-
-def lower_cost(results: dict[bool, dict[str, Any]]) -> bool | None:
-    """The reading whose fit ended at the lower cost (None: both failed). A fit stopped by
-    the evaluation limit still bounds its reading's optimum from above, so a converged fit
-    far above the noise does not win against one stopped at it."""
-    costs = {r: final_cost(res) for r, res in results.items()}
-    best = min(costs, key=lambda r: costs[r])
-    return None if math.isinf(costs[best]) else best
-
-
-def _fit_both(folder: Path, log: Log, data: Path, windows: Sequence[tuple[float, float]],
-              build: Path, multistart: int) -> dict[bool, dict[str, Any]]:
-    results = {}
-    for reading in (False, True):
-        name = "corrected" if reading else "printed"
-        scenario = folder / f"plant_{name}{multistart}.yaml"
-        scenario.write_text(yaml.safe_dump(plant_scenario(
-            reading, start_guess(log, windows[0][0]), build)))
-        file = folder / f"estimate_{name}{multistart}.yaml"
-        file.write_text(yaml.safe_dump(estimation_file(
-            data, scenario, log, folder, windows, multistart, CAMPAIGN_ITERATIONS),
-            sort_keys=False))
-        results[reading] = run_estimate(file, folder / f"estimate_{name}{multistart}")
-    return results
-
-
 def clear_of_the_stops(log: Log, windows: Sequence[tuple[float, float]], stops: Stops,
                        margin: float = STOP_MARGIN) -> list[tuple[float, float]]:
     """The windows in which the measured arm stays `margin` clear of both stops (the fitted
@@ -157,7 +119,7 @@ def clear_of_the_stops(log: Log, windows: Sequence[tuple[float, float]], stops: 
     theta = log.meas[:, 0]
     keep = []
     for a, b in windows:
-        inside = (log.t >= a - 1e-9) & (log.t <= b + 1e-9)
+        inside = within(log.t, a, b)
         if np.all((theta[inside] > stops.theta_min + margin)
                   & (theta[inside] < stops.theta_max - margin)):
             keep.append((a, b))
@@ -183,16 +145,17 @@ def one_rig(rig: Rig, build: Path = BUILD,
             return RigResult(rig, None, {}, {}, {}, printed, "the arm was on a stop in "
                              "every window", seconds=time.perf_counter() - began, **common)
         data = write_data(log, folder / "experiment.csv", windows)
-        residuals = len(SIGMA) * sum(int(np.count_nonzero((log.t >= a - 1e-9)
-                                                          & (log.t <= b + 1e-9)))
+        residuals = len(SIGMA) * sum(int(np.count_nonzero(within(log.t, a, b)))
                                      for a, b in windows)
-        results = _fit_both(folder, log, data, windows, build, 0)
-        reading = lower_cost(results)
+        results = fit_readings(folder, log, data, build, windows, 0, CAMPAIGN_ITERATIONS,
+                               "0")
+        reading = choose_reading(results, final_cost)
         fallback = reading is None or not at_noise_level(final_cost(results[reading]),
                                                          residuals)
         if fallback:
-            results = _fit_both(folder, log, data, windows, build, MULTISTART)
-            reading = lower_cost(results)
+            results = fit_readings(folder, log, data, build, windows, MULTISTART,
+                                   CAMPAIGN_ITERATIONS, str(MULTISTART))
+            reading = choose_reading(results, final_cost)
         costs = {r: final_cost(res) for r, res in results.items()}
         common = {"noise_cost": residuals / 2, "multistart": fallback,
                   "converged": reading is not None

@@ -71,14 +71,18 @@ def write_data(log: Log, path: Path,
     of all columns would not fit)."""
     columns = {k: v for k, v in log.columns().items() if k in ("time", "u1", "u2", "theta",
                                                                "phi")}
-    t = columns["time"]
-    keep = (t >= min(a for a, _ in windows) - 1e-9) & (t <= max(b for _, b in windows) + 1e-9)
+    keep = within(columns["time"], min(a for a, _ in windows), max(b for _, b in windows))
     path.parent.mkdir(parents=True, exist_ok=True)
     names = list(columns)
     lines = [",".join(names)]
     lines += [",".join(repr(float(columns[n][i])) for n in names) for i in np.flatnonzero(keep)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
+
+
+def within(t: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Which of the sample times t lie in the window [a, b] (to 1e-9 s)."""
+    return np.asarray((t >= a - 1e-9) & (t <= b + 1e-9))
 
 
 def rotor_guess(t: np.ndarray, u: np.ndarray, k: float, tau: float) -> np.ndarray:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ from helirig import ROOT
 from helirig.design import lqg
 from helirig.design.scenario import phi_reference, theta_reference
 from helirig.identify.experiment import (
+    MAX_ITERATIONS,
     T_END,
     WINDOWS,
     estimation_file,
@@ -26,7 +28,7 @@ from helirig.identify.experiment import (
     start_guess,
     write_data,
 )
-from helirig.identify.loop import BUILD, closed_loop
+from helirig.identify.loop import BUILD, Log, closed_loop
 from helirig.identify.rig import Rig
 from helirig.identify.targets import log_figures
 
@@ -68,9 +70,20 @@ def cost_of(result: dict[str, Any]) -> float:
     return float(result["cost"])
 
 
-def choose_reading(results: dict[bool, dict[str, Any]]) -> bool | None:
-    """The reading whose converged fit has the lower cost (None: neither converged)."""
-    costs = {r: cost_of(res) for r, res in results.items()}
+def final_cost(result: dict[str, Any]) -> float:
+    """Where a fit ended, converged or not (infinite when it failed): an upper bound of the
+    reading's optimum, so a converged fit far above the noise does not win against one the
+    evaluation limit stopped at it (the campaign's rule)."""
+    if result.get("status") not in ("converged", "not converged"):
+        return float("inf")
+    return float(result["cost"])
+
+
+def choose_reading(results: dict[bool, dict[str, Any]],
+                   cost: Callable[[dict[str, Any]], float] = cost_of) -> bool | None:
+    """The reading whose fit has the lower cost (None: both infinite); by default only
+    converged fits count (cost_of)."""
+    costs = {r: cost(res) for r, res in results.items()}
     best = min(costs, key=lambda r: costs[r])
     return None if costs[best] == float("inf") else best
 
@@ -84,22 +97,32 @@ def identified_values(results: dict[bool, dict[str, Any]],
     return values
 
 
+def fit_readings(folder: Path, log: Log, data: Path, build: Path = BUILD,
+                 windows: Sequence[tuple[float, float]] = WINDOWS, multistart: int = 0,
+                 max_iterations: int = MAX_ITERATIONS, tag: str = "") -> dict[bool, dict[str, Any]]:
+    """Both readings estimated on the windows of the data file: per reading its plant
+    scenario, estimation file and estimate.json in folder (names ending in tag)."""
+    results: dict[bool, dict[str, Any]] = {}
+    for reading in (False, True):
+        name = ("corrected" if reading else "printed") + tag
+        scenario = folder / f"plant_{name}.yaml"
+        start = start_guess(log, windows[0][0])
+        scenario.write_text(yaml.safe_dump(plant_scenario(reading, start, build),
+                                           sort_keys=False), encoding="utf-8")
+        file = folder / f"estimate_{name}.yaml"
+        file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder, windows,
+                                                       multistart, max_iterations),
+                                       sort_keys=False), encoding="utf-8")
+        results[reading] = run_estimate(file, folder / f"estimate_{name}")
+    return results
+
+
 def identify(rig: Rig, folder: Path, build: Path = BUILD) -> Identified:
     """Log the rig's experiment into folder, estimate in both readings, keep the better."""
     folder.mkdir(parents=True, exist_ok=True)
     log = log_experiment(rig, build)
     data = write_data(log, folder / "data" / "experiment.csv")
-    results: dict[bool, dict[str, Any]] = {}
-    for reading in (False, True):
-        name = "corrected" if reading else "printed"
-        scenario = folder / f"plant_{name}.yaml"
-        start = start_guess(log, WINDOWS[0][0])
-        scenario.write_text(yaml.safe_dump(plant_scenario(reading, start, build),
-                                           sort_keys=False), encoding="utf-8")
-        file = folder / f"estimate_{name}.yaml"
-        file.write_text(yaml.safe_dump(estimation_file(data, scenario, log, folder),
-                                       sort_keys=False), encoding="utf-8")
-        results[reading] = run_estimate(file, folder / f"estimate_{name}")
+    results = fit_readings(folder, log, data, build)
     reading = choose_reading(results)
     if reading is None:
         raise RuntimeError(f"{rig.name}: no estimate converged: "
