@@ -741,19 +741,6 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
     return unsupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS);
 }
 
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance,
-                                   const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, fmi3UInt64 counters[],
-                                   fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)counters;
-    (void)resolutions;
-    (void)qualifiers;
-    return unsupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS);
-}
-
 fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, fmi3Float64 shifts[])
 {
@@ -763,57 +750,9 @@ fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference v
     return unsupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS);
 }
 
-fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, fmi3UInt64 counters[],
-                                fmi3UInt64 resolutions[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)counters;
-    (void)resolutions;
-    return unsupported(instance, "fmi3GetShiftFraction", NO_CLOCKS);
-}
-
-fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                  size_t nValueReferences, const fmi3Float64 intervals[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)intervals;
-    return unsupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS);
-}
-
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance,
-                                   const fmi3ValueReference valueReferences[],
-                                   size_t nValueReferences, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)counters;
-    (void)resolutions;
-    return unsupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS);
-}
-
-fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                               size_t nValueReferences, const fmi3Float64 shifts[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)shifts;
-    return unsupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS);
-}
-
-fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
-                                size_t nValueReferences, const fmi3UInt64 counters[],
-                                const fmi3UInt64 resolutions[])
-{
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)counters;
-    (void)resolutions;
-    return unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
-}
+/* the clocks' other functions below answer that the FMU has none */
+#define NO_FRACTION NO_CLOCKS
+#define CONSTANT_INTERVAL NO_CLOCKS
 
 #else /* MODEL_FMI3_EXTENDED: configuration mode sets structural parameters; the periodic
          input clocks have their constant interval, and no shift */
@@ -898,6 +837,11 @@ fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference v
 #define NO_FRACTION "the clocks have supportsFraction=\"false\""
 #define CONSTANT_INTERVAL "the clocks' intervals are constant"
 
+#endif /* MODEL_FMI3_EXTENDED */
+
+/* Fractions, and setting intervals or shifts: not supported by either build (the reasons
+   above) */
+
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance,
                                    const fmi3ValueReference valueReferences[],
                                    size_t nValueReferences, fmi3UInt64 counters[],
@@ -962,8 +906,6 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
     (void)resolutions;
     return unsupported(instance, "fmi3SetShiftFraction", CONSTANT_INTERVAL);
 }
-
-#endif /* MODEL_FMI3_EXTENDED */
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance)
 {
